@@ -1,0 +1,47 @@
+"""ambctl: design and simulate controllers for rotors on active magnetic bearings.
+
+The pipeline, in order (each name is loaded on first use, so that ``import ambctl`` and
+``ambctl --help`` stay light):
+
+- ``load``, ``validate``       config.py     YAML -> Config (every input check)
+- ``build_plant``              model.py      Config -> Plant
+- ``resolve_weights``          design/weights.py
+- ``design.design``            design/       Plant + Weights -> Controller (lqr, lqr_rate)
+- ``evaluate``, ``quadratic_cost``  cost.py  the eq.-(7) cost, exactly, with checks
+- ``simulate.simulate``        simulate.py   closed-loop response -> SimResult
+- ``run``                      pipeline.py   all of the above -> RunResult
+- report.py (JSON, CSV, gains), plots.py (PNG), cli.py (the ``ambctl`` command)
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__version__ = "0.1.0"
+
+_PUBLIC = {
+    "load": "config", "validate": "config", "Config": "config",
+    "build_plant": "model",
+    "resolve_weights": "design.weights",
+    "evaluate": "cost", "quadratic_cost": "cost",
+    "run": "pipeline", "RunResult": "pipeline",
+    "AmbctlError": "errors", "ConfigError": "errors", "ModelError": "errors",
+    "DesignError": "errors", "SimulationError": "errors",
+}
+_MODULES = ("errors", "types", "config", "model", "design", "cost", "simulate", "pipeline",
+            "report", "plots", "cli")
+__all__ = list(_PUBLIC)
+
+
+# The stages named like their modules (design, simulate) are reached through them:
+# ambctl.design.design, ambctl.simulate.simulate.
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    if name in _MODULES:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'ambctl' has no attribute {name!r}")

@@ -1,0 +1,141 @@
+"""The ``ambctl`` command: a thin typer layer over the library (no numerics here).
+
+Exit codes: 0 success; 1 a design or check failed; 2 bad input (the problems are printed
+with their field paths, without a traceback unless ``--debug``).
+
+Heavy modules (python-control, matplotlib, the pipeline) are imported inside the
+commands, so ``ambctl --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+app = typer.Typer(
+    add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    help="Design and simulate controllers for rotors on active magnetic bearings.\n\n"
+         "Pipeline: validate -> design -> simulate. Each command takes a YAML config and "
+         "runs the stages it needs.")
+
+ConfigArg = Annotated[Path, typer.Argument(help="The YAML config file.", show_default=False)]
+OutOpt = Annotated[Optional[Path], typer.Option(
+    "--out", "-o", help="Output folder [default: output.dir of the config, else "
+                        "out/<config file name>].", show_default=False)]
+SetOpt = Annotated[Optional[list[str]], typer.Option(
+    "--set", help="Override a config key, e.g. --set weights.S=10 (repeatable; the value "
+                  "is read as YAML, never evaluated).", show_default=False)]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print a JSON summary on stdout.")]
+DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
+
+EXIT_FAILED, EXIT_BAD_INPUT = 1, 2
+
+
+def _fail(exc: BaseException, debug: bool) -> None:
+    from .errors import ConfigError, ModelError
+
+    if debug:
+        raise exc
+    code = EXIT_BAD_INPUT if isinstance(exc, (ConfigError, ModelError)) else EXIT_FAILED
+    typer.echo(f"error: {exc}" if not isinstance(exc, ConfigError) else str(exc), err=True)
+    raise typer.Exit(code)
+
+
+def _load(config: Path, overrides, debug: bool):
+    from . import config as cfgmod
+    from .errors import AmbctlError
+
+    try:
+        return cfgmod.load(config, overrides or ())
+    except AmbctlError as exc:
+        _fail(exc, debug)
+
+
+def _out_dir(config: Path, cfg, out: Path | None) -> Path:
+    if out is not None:
+        return out
+    if cfg.output.dir:
+        return Path(cfg.output.dir)
+    return Path("out") / config.stem
+
+
+def _run_stage(config: Path, out: Path | None, overrides, as_json: bool, debug: bool,
+               until: str) -> None:
+    from .errors import AmbctlError, ConfigError, Problem
+
+    cfg = _load(config, overrides, debug)
+    if until == "simulate" and cfg.simulate is None:
+        _fail(ConfigError(str(config), [Problem("simulate", "required by 'ambctl simulate' "
+                                                "(initial, t_end [s], dt [s]), but missing")]),
+              debug)
+    from . import report
+    from .pipeline import run
+
+    try:
+        result = run(cfg, until=until)
+        files = report.output_files(result, source=str(config), plots=cfg.output.plots)
+        target = _out_dir(config, cfg, out)
+        written = report.write_files(target, files)
+    except AmbctlError as exc:
+        _fail(exc, debug)
+    summary = {"status": "ok" if result.passed else "failed", "failures": result.failures,
+               "out": str(target), "files": [p.name for p in written],
+               "design": report.design_summary(result, source=str(config))}
+    if result.simulations:
+        summary["costs"] = report.costs_summary(result)
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2))
+    else:
+        typer.echo(report.text_summary(result))
+        typer.echo(f"wrote {len(written)} files to {target}/")
+    if not result.passed:
+        typer.echo("FAILED:\n  " + "\n  ".join(result.failures), err=True)
+        raise typer.Exit(EXIT_FAILED)
+
+
+@app.command()
+def validate(config: ConfigArg, set_: SetOpt = None, as_json: JsonOpt = False,
+             debug: DebugOpt = False) -> None:
+    """Check a config; print every problem with its field path (exit 2 if any)."""
+    cfg = _load(config, set_, debug)
+    if as_json:
+        typer.echo(json.dumps({"status": "ok", "config": str(config),
+                               "controllers": list(cfg.kinds)}))
+    else:
+        typer.echo(f"{config}: ok ({', '.join(cfg.kinds)})")
+
+
+@app.command()
+def design(config: ConfigArg, out: OutOpt = None, set_: SetOpt = None,
+           as_json: JsonOpt = False, debug: DebugOpt = False) -> None:
+    """Design the controllers; write design.json and the gains (.npz, .mat)."""
+    _run_stage(config, out, set_, as_json, debug, until="design")
+
+
+@app.command()
+def simulate(config: ConfigArg, out: OutOpt = None, set_: SetOpt = None,
+             as_json: JsonOpt = False, debug: DebugOpt = False) -> None:
+    """Design, then simulate each controller; write responses (CSV), costs.json, plots."""
+    _run_stage(config, out, set_, as_json, debug, until="simulate")
+
+
+@app.command()
+def schema() -> None:
+    """Print the config's JSON Schema (for editors)."""
+    from .config import schema as config_schema
+
+    typer.echo(json.dumps(config_schema(), indent=2))
+
+
+def main() -> None:
+    """Entry point of the ``ambctl`` console script."""
+    app(prog_name="ambctl")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
+    sys.exit(0)

@@ -1,0 +1,114 @@
+"""The eq.-(7) cost of any state-feedback controller, exactly, by a Lyapunov equation.
+
+Every controller is evaluated on the same cost (Houlston et al. eq. 7),
+
+    J = 1/2 ∫₀^∞ x_a'Q_a x_a + v'S v dt,   x_a = [u; x],  v = du/dt,
+
+from the same initial plant state. For ``lqr_rate`` the force is a state and starts from
+u(0) (zero unless given); for ``lqr`` the force is u = -G x, so it jumps to -G x(0) at
+t = 0 and v = -G (A - BG) x. With the closed loop z' = A_cl z, x_a = T z and v = V z,
+
+    J = 1/2 z0' X z0,   A_cl'X + X A_cl + T'Q_a T + V'S V = 0.
+
+When no S is given, S = 0 and J is the plain LQR cost of eq. (2).
+
+The paper prints the integral without the factor 1/2 (161 for G_aug in example 1, where
+J = 80.11); see the README.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from .design.weights import augmented_weight
+from .types import Check, Controller, Cost, Evaluation, Weights
+
+#: relative Riccati residual above which a design is reported as failed
+RICCATI_TOLERANCE = 1e-8
+
+
+def cost_weight(controller: Controller, weights: Weights) -> np.ndarray:
+    """The eq.-(7) integrand's weight in closed-loop coordinates, T'Q_a T + V'S V."""
+    cl = controller.closed_loop
+    T, V = cl.to_augmented, cl.to_rate
+    W = T.T @ augmented_weight(weights) @ T
+    if weights.S is not None:
+        W = W + V.T @ weights.S @ V
+    return 0.5 * (W + W.T)
+
+
+def quadratic_cost(controller: Controller, weights: Weights, x0, u0=None) -> Cost:
+    """Exact eq.-(7) cost of a controller from plant state x0 (and force u0).
+
+    Parameters
+    ----------
+    controller : Controller
+        A controller whose closed loop is stable.
+    weights : Weights
+        Q, R and S of the cost.
+    x0 : (n,) array_like
+        Initial plant state.
+    u0 : (m,) array_like, optional
+        Initial force, used when the force is a state (``lqr_rate``); zero by default.
+
+    Returns
+    -------
+    Cost
+        J [cost unit] with the Lyapunov solution and the initial closed-loop state.
+    """
+    cl = controller.closed_loop
+    m = cl.to_rate.shape[0]
+    u0 = np.zeros(m) if u0 is None else np.asarray(u0, dtype=float)
+    z0 = cl.initial_state(np.asarray(x0, dtype=float), u0)
+    X = np.asarray(ct.lyap(cl.A.T, cost_weight(controller, weights)))
+    X = 0.5 * (X + X.T)
+    return Cost(J=float(0.5 * z0 @ X @ z0), lyapunov=X, initial_state=z0)
+
+
+def stability_margin(poles: np.ndarray) -> float:
+    """Largest real part of the poles [1/s] (negative means stable)."""
+    return float(np.max(poles.real))
+
+
+def is_stable(poles: np.ndarray) -> bool:
+    """Strictly stable: every real part below -1e-10 · max(1, |p|max)."""
+    scale = max(1.0, float(np.max(np.abs(poles)))) if poles.size else 1.0
+    return bool(poles.size == 0 or stability_margin(poles) < -1e-10 * scale)
+
+
+def evaluate(controller: Controller, weights: Weights, x0=None, u0=None) -> Evaluation:
+    """Check a controller (stability, Riccati residual) and compute its cost.
+
+    Parameters
+    ----------
+    controller : Controller
+        The design to check.
+    weights : Weights
+        Weights of the cost every controller is compared on.
+    x0 : (n,) array_like, optional
+        Initial plant state; without it no cost is computed.
+    u0 : (m,) array_like, optional
+        Initial force (``lqr_rate`` only).
+
+    Returns
+    -------
+    Evaluation
+        The controller with its exact cost (None without x0 or for an unstable loop) and
+        its checks.
+    """
+    poles = controller.closed_loop.poles
+    stable = is_stable(poles)
+    checks = [
+        Check("closed_loop_stable", stable,
+              f"largest closed-loop real part {stability_margin(poles):.6g} 1/s (must be < 0)"),
+        Check("riccati_residual", controller.riccati_residual < RICCATI_TOLERANCE,
+              f"relative Riccati residual {controller.riccati_residual:.3g} "
+              f"(limit {RICCATI_TOLERANCE:.0e})"),
+    ]
+    cost = None
+    if stable and x0 is not None:
+        cost = quadratic_cost(controller, weights, x0, u0)
+        checks.append(Check("cost_finite", bool(np.isfinite(cost.J) and cost.J >= 0),
+                            f"J = {cost.J:.6g}"))
+    return Evaluation(controller=controller, cost=cost, checks=tuple(checks))

@@ -1,0 +1,113 @@
+"""LQR and the rate-penalised LQR of Houlston, Garvey and Popov.
+
+``lqr``: u = -G x minimising 1/2 ∫ x'Qx + u'Ru dt.
+
+``lqr_rate``: the force joins the state, x_a = [u; x] (eq. 4), and its rate v = du/dt is
+the new input (eqs. 5-6):
+
+    x_a' = [[0, 0], [B, A]] x_a + [[I], [0]] v,
+
+with v = -G x_a minimising 1/2 ∫ x_a'Q_a x_a + v'S v dt, Q_a = blockdiag(R, Q)
+(eqs. 7-8). Eqs. (19)-(20) of the paper print Q and R where Q_a and S are meant; the
+Riccati equation solved here is A_a'P + P A_a - P B_a S⁻¹ B_a'P + Q_a = 0.
+
+References
+----------
+.. [1] P. R. Houlston, S. D. Garvey and A. A. Popov, "Optimal controller designs for
+   rotating machines - penalising the rate of change of control forcing", paper 141.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from ..errors import DesignError
+from ..types import ClosedLoop, Controller, Plant, Weights
+from .weights import augmented_weight
+
+
+def augment(plant: Plant) -> tuple[np.ndarray, np.ndarray]:
+    """Augmented pair (A_a, B_a) of eq. (5), state x_a = [u; x], input v = du/dt.
+
+    Parameters
+    ----------
+    plant : Plant
+        Plant with n states and m inputs.
+
+    Returns
+    -------
+    tuple of ndarray
+        A_a (m + n, m + n) [1/s] and B_a (m + n, m).
+    """
+    n, m = plant.n_states, plant.n_inputs
+    Aa = np.block([[np.zeros((m, m)), np.zeros((m, n))], [plant.B, plant.A]])
+    Ba = np.vstack([np.eye(m), np.zeros((n, m))])
+    return Aa, Ba
+
+
+def _solve(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, float]:
+    """Gain, stabilising Riccati solution and relative residual (python-control/slycot)."""
+    try:
+        G, P, _ = ct.lqr(A, B, Q, R)
+    except (ValueError, np.linalg.LinAlgError, ArithmeticError) as exc:
+        raise DesignError(f"the Riccati equation has no stabilising solution: {exc}") from exc
+    G, P = np.asarray(G), np.asarray(P)
+    if not (np.all(np.isfinite(G)) and np.all(np.isfinite(P))):
+        raise DesignError("the Riccati solver returned a non-finite solution")
+    AtP = A.T @ P
+    residual = AtP + AtP.T - P @ B @ np.linalg.solve(R, B.T @ P) + Q
+    scale = np.linalg.norm(Q) + 2 * np.linalg.norm(AtP)
+    return G, P, float(np.linalg.norm(residual) / scale)
+
+
+def lqr(plant: Plant, weights: Weights) -> Controller:
+    """Standard LQR state feedback u = -G x.
+
+    Parameters
+    ----------
+    plant : Plant
+        Plant with n states and m inputs.
+    weights : Weights
+        Q (n, n) and R (m, m); S is not used by the design.
+
+    Returns
+    -------
+    Controller
+        Gain G (m, n) [input unit per state unit]; its closed loop has state z = x.
+    """
+    A, B = plant.A, plant.B
+    G, P, res = _solve(A, B, weights.Q, weights.R)
+    Acl = A - B @ G
+    cl = ClosedLoop(A=Acl, states=plant.states,
+                    to_augmented=np.vstack([-G, np.eye(plant.n_states)]),
+                    to_rate=-G @ Acl, force_is_state=False)
+    return Controller(kind="lqr", gain=G, states=plant.states, outputs=plant.inputs,
+                      riccati=P, riccati_residual=res, closed_loop=cl)
+
+
+def lqr_rate(plant: Plant, weights: Weights) -> Controller:
+    """Rate-penalised LQR: v = du/dt = -G x_a on the augmented state x_a = [u; x].
+
+    Parameters
+    ----------
+    plant : Plant
+        Plant with n states and m inputs.
+    weights : Weights
+        Q (n, n), R (m, m) and the force-rate weight S (m, m), all required.
+
+    Returns
+    -------
+    Controller
+        Gain G (m, m + n); columns are the m forces then the n plant states.
+    """
+    if weights.S is None:
+        raise DesignError("lqr_rate needs the force-rate weight S")
+    Aa, Ba = augment(plant)
+    G, P, res = _solve(Aa, Ba, augmented_weight(weights), weights.S)
+    states = plant.inputs + plant.states
+    cl = ClosedLoop(A=Aa - Ba @ G, states=states, to_augmented=np.eye(len(states)),
+                    to_rate=-G, force_is_state=True)
+    return Controller(kind="lqr_rate", gain=G, states=states,
+                      outputs=tuple(f"d{u}/dt" for u in plant.inputs),
+                      riccati=P, riccati_residual=res, closed_loop=cl)

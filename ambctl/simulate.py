@@ -1,0 +1,92 @@
+"""Simulate stage: the closed loop's response from its initial state, and its cost.
+
+The loop is linear and continuous here, so the response is computed exactly at the
+sample times (python-control's ``initial_response``, matrix-exponential propagation);
+the cost integral over the horizon uses the trapezoidal rule, and the exact cost left
+after the horizon, 1/2 z(T)'X z(T), tells whether the horizon was long enough.
+
+How long is long enough: the remaining cost decays like exp(-2σt), σ the slowest
+closed-loop decay rate, so J_sim is within a relative ``tol`` of J once
+t ≳ ln(1/tol)/(2σ) past the transient; ``SimResult.horizon_needed`` gives that time
+for the actual response.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+from scipy.integrate import trapezoid
+
+from .cost import cost_weight, stability_margin
+from .errors import SimulationError
+from .types import Check, Evaluation, SimResult, Weights
+
+#: relative quadrature error allowed between J_sim + J_tail and the exact J
+QUADRATURE_TOLERANCE = 1e-3
+
+
+def simulate(evaluation: Evaluation, weights: Weights, *, x0, u0=None, t_end: float,
+             dt: float, tail_tolerance: float = 1e-3) -> SimResult:
+    """Response of an evaluated controller's closed loop from x0.
+
+    Parameters
+    ----------
+    evaluation : Evaluation
+        A controller with a stable closed loop and its exact cost.
+    weights : Weights
+        The cost weights (as used for ``evaluation``).
+    x0 : (n,) array_like
+        Initial plant state.
+    u0 : (m,) array_like, optional
+        Initial force when the force is a state; zero by default.
+    t_end : float
+        Horizon [s].
+    dt : float
+        Output sample interval [s].
+    tail_tolerance : float, optional
+        Relative remaining cost that ``horizon_needed`` refers to.
+
+    Returns
+    -------
+    SimResult
+        Time, states, force, force rate, the cost over the horizon and the exact tail.
+    """
+    ctrl = evaluation.controller
+    cl = ctrl.closed_loop
+    if evaluation.cost is None:
+        raise SimulationError(f"{ctrl.kind}: no finite cost (unstable closed loop?); "
+                              "nothing to simulate")
+    m = cl.to_rate.shape[0]
+    u0 = np.zeros(m) if u0 is None else np.asarray(u0, dtype=float)
+    z0 = cl.initial_state(np.asarray(x0, dtype=float), u0)
+    t = np.linspace(0.0, t_end, int(round(t_end / dt)) + 1)
+    nz = cl.A.shape[0]
+    sys = ct.ss(cl.A, np.zeros((nz, 1)), np.eye(nz), np.zeros((nz, 1)))
+    z = np.asarray(ct.initial_response(sys, t, z0).states).reshape(nz, -1)
+    xa, v = cl.to_augmented @ z, cl.to_rate @ z
+    W = cost_weight(ctrl, weights)
+    integrand = np.einsum("it,ij,jt->t", z, W, z)
+    J = evaluation.cost.J
+    J_sim = 0.5 * float(trapezoid(integrand, t))
+    X = evaluation.cost.lyapunov
+    tail = 0.5 * np.einsum("it,ij,jt->t", z, X, z)
+    J_tail = float(tail[-1])
+    horizon = _horizon_needed(t, tail, J * tail_tolerance,
+                              -stability_margin(cl.poles))
+    err = abs(J_sim + J_tail - J) / J if J > 0 else abs(J_sim + J_tail)
+    checks = (Check("cost_quadrature", err <= QUADRATURE_TOLERANCE,
+                    f"|J_sim + J_tail - J| / J = {err:.2e} (limit {QUADRATURE_TOLERANCE:.0e}; "
+                    f"a larger value means dt = {dt:g} s is too coarse for the response)"),)
+    return SimResult(kind=ctrl.kind, t=t, x=xa[m:], u=xa[:m], v=v, integrand=integrand,
+                     J_sim=J_sim, J_tail=J_tail, horizon_needed=horizon,
+                     tail_tolerance=tail_tolerance, checks=checks)
+
+
+def _horizon_needed(t, tail, limit: float, decay: float) -> float:
+    """First time the remaining cost is below ``limit``; extrapolated past the horizon."""
+    below = np.nonzero(tail <= limit)[0]
+    if below.size:
+        return float(t[below[0]])
+    if decay <= 0:
+        return float("inf")
+    return float(t[-1] + np.log(tail[-1] / limit) / (2.0 * decay))

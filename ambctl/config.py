@@ -437,19 +437,20 @@ def _shape_problem(path: str, arr: np.ndarray, shape: tuple[int, int], what: str
     return None
 
 
-def _definiteness_problem(path: str, W: np.ndarray, *, strict: bool, unit: str):
+def _definiteness_problem(path: str, W: np.ndarray, *, strict: bool, unit: str | None):
+    unit = f" {unit}" if unit else ""
     asym = np.max(np.abs(W - W.T)) if W.size else 0.0
     scale = max(1.0, float(np.max(np.abs(W)))) if W.size else 1.0
     if asym > 1e-9 * scale:
-        return Problem(path, f"expected a symmetric matrix {unit}, got one with "
+        return Problem(path, f"expected a symmetric matrix{unit}, got one with "
                              f"|W - W'|max = {asym:.3g}")
     low = float(np.min(np.linalg.eigvalsh(0.5 * (W + W.T))))
     tol = 1e-12 * scale
     if strict and low <= tol:
-        return Problem(path, f"expected a positive definite matrix {unit}, got smallest "
+        return Problem(path, f"expected a positive definite matrix{unit}, got smallest "
                              f"eigenvalue {low:.3g}")
     if not strict and low < -tol:
-        return Problem(path, f"expected a positive semidefinite matrix {unit}, got "
+        return Problem(path, f"expected a positive semidefinite matrix{unit}, got "
                              f"smallest eigenvalue {low:.3g}")
     return None
 
@@ -550,13 +551,18 @@ def check_physics(cfg: Config) -> list[Problem]:
                                        ("S", weights.S, m, True, "one row per input")):
         if W is None:
             continue
-        bad = _shape_problem(f"weights.{key}", W, (size, size), what)
+        spec = getattr(cfg.weights, key)
+        if isinstance(spec, tuple) and not isinstance(spec[0], tuple):
+            bad = None if len(spec) == size else Problem(
+                f"weights.{key}", f"expected {size} diagonal values ({what}), got {len(spec)}")
+        else:
+            bad = _shape_problem(f"weights.{key}", W, (size, size), what)
         if bad is None and key == "Q" and cfg.weights.Q == "energy":
             bad = _definiteness_problem("weights.Q", W, strict=False,
                                         unit="(Q = energy = blockdiag(K, M), so K must be "
                                              "positive semidefinite; give Q explicitly)")
         elif bad is None:
-            bad = _definiteness_problem(f"weights.{key}", W, strict=strict, unit="")
+            bad = _definiteness_problem(f"weights.{key}", W, strict=strict, unit=None)
         add(bad)
     if problems:
         return problems

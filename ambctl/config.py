@@ -298,7 +298,18 @@ _TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
 
 
 def parse_key_path(key: str) -> list[str | int]:
-    """``rotor.bearings[1].gap`` -> ['rotor', 'bearings', 1, 'gap']."""
+    """Split a field path into keys and list indices.
+
+    Parameters
+    ----------
+    key : str
+        A path such as ``rotor.bearings[1].gap``.
+
+    Returns
+    -------
+    list of str or int
+        E.g. ['rotor', 'bearings', 1, 'gap'].
+    """
     parts: list[str | int] = []
     pos = 0
     while pos < len(key):
@@ -316,6 +327,13 @@ def parse_key_path(key: str) -> list[str | int]:
 
 def apply_overrides(data: dict, overrides: typing.Sequence[str]) -> None:
     """Apply ``key.path=value`` overrides in place (values parsed by ``yaml.safe_load``).
+
+    Parameters
+    ----------
+    data : dict
+        The document as read from YAML; changed in place.
+    overrides : sequence of str
+        ``key.path=value`` items, e.g. ``weights.S=10`` or ``simulate.initial.q[1]=0``.
 
     Raises
     ------
@@ -368,7 +386,18 @@ def apply_overrides(data: dict, overrides: typing.Sequence[str]) -> None:
 # -------------------------------------------------------------------------- messages
 
 def format_path(loc: typing.Sequence[str | int]) -> str:
-    """('rotor', 'bearings', 1, 'gap') -> 'rotor.bearings[1].gap'."""
+    """Format a location as a field path.
+
+    Parameters
+    ----------
+    loc : sequence of str or int
+        Keys and list indices, e.g. ('rotor', 'bearings', 1, 'gap').
+
+    Returns
+    -------
+    str
+        The path, e.g. ``rotor.bearings[1].gap``.
+    """
     out = ""
     for part in loc:
         out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
@@ -629,7 +658,17 @@ def _check_simulate(sim: SimulateSection, plant) -> list[Problem]:
 def initial_state(cfg: Config, plant):
     """Initial plant state x0 and initial force u0 from a validated ``simulate:`` section.
 
-    Returns (None, None) when the config has no ``simulate:`` section.
+    Parameters
+    ----------
+    cfg : Config
+        A validated config.
+    plant : Plant
+        The plant built from it.
+
+    Returns
+    -------
+    tuple of ndarray or None
+        x0 (n,) and u0 (m,); (None, None) when the config has no ``simulate:`` section.
     """
     m = plant.n_inputs
     if cfg.simulate is None:

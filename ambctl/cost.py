@@ -29,7 +29,20 @@ RICCATI_TOLERANCE = 1e-8
 
 
 def cost_weight(controller: Controller, weights: Weights) -> np.ndarray:
-    """The eq.-(7) integrand's weight in closed-loop coordinates, T'Q_a T + V'S V."""
+    """The eq.-(7) integrand's weight in closed-loop coordinates, T'Q_a T + V'S V.
+
+    Parameters
+    ----------
+    controller : Controller
+        Its closed loop gives T (to x_a) and V (to the force rate v).
+    weights : Weights
+        Q, R and S (S = 0 when None).
+
+    Returns
+    -------
+    (nz, nz) ndarray
+        The symmetric weight W of z'Wz.
+    """
     cl = controller.closed_loop
     T, V = cl.to_augmented, cl.to_rate
     W = T.T @ augmented_weight(weights) @ T
@@ -67,12 +80,34 @@ def quadratic_cost(controller: Controller, weights: Weights, x0, u0=None) -> Cos
 
 
 def stability_margin(poles: np.ndarray) -> float:
-    """Largest real part of the poles [1/s] (negative means stable)."""
+    """Largest real part of the poles.
+
+    Parameters
+    ----------
+    poles : ndarray
+        Poles [rad/s].
+
+    Returns
+    -------
+    float
+        max Re(p) [1/s]; negative means stable.
+    """
     return float(np.max(poles.real))
 
 
 def is_stable(poles: np.ndarray) -> bool:
-    """Strictly stable: every real part below -1e-10 · max(1, |p|max)."""
+    """Whether every pole is strictly in the left half plane.
+
+    Parameters
+    ----------
+    poles : ndarray
+        Poles [rad/s].
+
+    Returns
+    -------
+    bool
+        True when every real part is below -1e-10 · max(1, max |p|).
+    """
     scale = max(1.0, float(np.max(np.abs(poles)))) if poles.size else 1.0
     return bool(poles.size == 0 or stability_margin(poles) < -1e-10 * scale)
 

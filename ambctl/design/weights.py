@@ -77,5 +77,16 @@ def resolve_weights(spec, plant: Plant) -> Weights:
 
 
 def augmented_weight(weights: Weights) -> np.ndarray:
-    """Q_a = blockdiag(R, Q) of Houlston et al. eq. (8), on x_a = [u; x]."""
+    """The augmented state weight of Houlston et al. eq. (8).
+
+    Parameters
+    ----------
+    weights : Weights
+        Q (n, n) and R (m, m).
+
+    Returns
+    -------
+    (m + n, m + n) ndarray
+        Q_a = blockdiag(R, Q), on x_a = [u; x].
+    """
     return sla.block_diag(weights.R, weights.Q)

@@ -1,0 +1,37 @@
+"""Every shipped config runs, passes its checks, and matches its golden values.
+
+Golden values (tests/golden/*.json) are regression values from
+tests/golden/regenerate.py, kept apart from the literature values in tests/reference.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ambctl.config import load
+from ambctl.pipeline import run
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_shipped_config_runs_and_matches_golden(path):
+    result = run(load(path), until="simulate")
+    assert result.passed, result.failures
+    golden = json.loads((ROOT / "tests" / "golden" / f"{path.stem}.json").read_text())
+    assert set(golden) == set(result.designs)
+    for kind, ref in golden.items():
+        ev = result.designs[kind]
+        # regression tolerance: solver rounding across BLAS builds, not physics
+        np.testing.assert_allclose(ev.controller.gain, ref["gain"], rtol=1e-7, atol=1e-10)
+        assert ev.cost.J == pytest.approx(ref["J"], rel=1e-7)
+        poles = ev.controller.closed_loop.poles
+        np.testing.assert_allclose(poles.real, ref["poles_re"], rtol=1e-7, atol=1e-10)
+        np.testing.assert_allclose(np.abs(poles.imag), np.abs(ref["poles_im"]),
+                                   rtol=1e-7, atol=1e-10)
+        assert result.simulations[kind].J_sim == pytest.approx(ref["J_sim"], rel=1e-7)

@@ -1,0 +1,30 @@
+"""The public API has numpydoc docstrings that document every parameter."""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+
+import pytest
+from numpydoc.validate import validate
+
+MODULES = ["ambctl.config", "ambctl.model", "ambctl.design", "ambctl.design.lqr",
+           "ambctl.design.weights", "ambctl.cost", "ambctl.simulate", "ambctl.pipeline"]
+# GL08: no docstring; PR01: a parameter not documented; PR02: a documented parameter that
+# does not exist; SS01: no summary.
+CHECKS = {"GL08", "PR01", "PR02", "SS01"}
+
+
+def public_functions():
+    for name in MODULES:
+        mod = importlib.import_module(name)
+        for attr, obj in vars(mod).items():
+            if (not attr.startswith("_") and inspect.isfunction(obj)
+                    and obj.__module__ == name):
+                yield f"{name}.{attr}"
+
+
+@pytest.mark.parametrize("qualname", sorted(public_functions()))
+def test_numpydoc(qualname):
+    errors = [(code, msg) for code, msg in validate(qualname)["errors"] if code in CHECKS]
+    assert not errors, errors

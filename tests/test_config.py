@@ -6,6 +6,7 @@ Each case mutates the shipped example-1 config and asserts the path and the mess
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 from typer.testing import CliRunner
@@ -117,10 +118,14 @@ def test_bad_config_names_its_field(example1_dict, write_config, mutate, path, m
     with pytest.raises(ConfigError) as info:
         load(cfg_path)
     problems = info.value.problems
-    assert any(__import__("re").search(path, p.path) and
-               __import__("re").search(message, p.message) for p in problems), \
-        [str(p) for p in problems]
+    matched = [p for p in problems if re.search(path, p.path) and re.search(message, p.message)]
+    assert matched, [str(p) for p in problems]
     assert str(cfg_path) in str(info.value)
+    # and through the command: exit code 2, the same problem on stderr, no traceback
+    res = CliRunner().invoke(app, ["validate", str(cfg_path)])
+    assert res.exit_code == 2
+    assert f"  {matched[0]}" in res.stderr
+    assert "Traceback" not in res.stderr
 
 
 @pytest.mark.parametrize("mutate", [BAD[0][1], BAD[9][1], BAD[21][1]],

@@ -8,7 +8,8 @@ import inspect
 import pytest
 from numpydoc.validate import validate
 
-MODULES = ["ambctl.config", "ambctl.model", "ambctl.design", "ambctl.design.lqr",
+MODULES = ["ambctl.config", "ambctl.config.checks", "ambctl.model.plant",
+           "ambctl.model.elements", "ambctl.design", "ambctl.design.lqr",
            "ambctl.design.weights", "ambctl.cost", "ambctl.simulate", "ambctl.pipeline"]
 # GL08: no docstring; PR01: a parameter not documented; PR02: a documented parameter that
 # does not exist; SS01: no summary.

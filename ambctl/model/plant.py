@@ -1,4 +1,4 @@
-"""Model stage: config -> ``Plant`` (state-space form of the machine).
+"""Explicit plants: ``plant:`` matrices -> ``Plant`` (state-space form of the machine).
 
 A plant is given either in second-order form, M q'' + C q' + K q = F u, which becomes
 x = [q; q'] with
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .types import Plant
+from ..types import Plant
 
 
 def second_order_to_state_space(M, K, F, C=None) -> tuple[np.ndarray, np.ndarray]:

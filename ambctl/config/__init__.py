@@ -1,0 +1,308 @@
+"""Config stage: YAML -> ``Config``. Every input check lives here.
+
+- ``fields.py``: numbers, vectors, matrices and weights, each with its message.
+- ``sections.py``: the sections as pydantic models (unknown keys forbidden).
+- ``checks.py``: the checks that need several fields (shapes, definiteness,
+  stabilisability, detectability, positions on the rotor).
+- here: ``load``, ``validate``, ``--set`` overrides and the messages.
+
+``load(path)`` reads the file with ``yaml.safe_load``, applies ``--set`` overrides,
+validates the structure with pydantic models (unknown keys forbidden, each with a
+"did you mean"), then checks what needs more than one field: matrix shapes against each
+other, symmetry and definiteness of the weights, stabilisability of (A, B) and
+detectability of (A, Q^½), on the augmented pair for ``lqr_rate``. All problems found
+are reported together in one ``ConfigError``, each with its field path.
+
+Values are SI. YAML 1.1 (PyYAML) reads ``1e-3`` as a string; numbers written that way
+are accepted as numbers.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import types as _pytypes
+import typing
+from pathlib import Path
+from typing import Annotated, Any, Union
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from ..errors import ConfigError, Problem
+from .checks import check_physics
+from .fields import CONTROLLER_TYPES, short as _short
+from .sections import Config
+
+__all__ = ["CONTROLLER_TYPES", "Config", "apply_overrides", "check_physics", "format_path",
+           "initial_state", "load", "parse_key_path", "schema", "validate"]
+
+
+def schema() -> dict:
+    """JSON Schema of the config, for editors.
+
+    Returns
+    -------
+    dict
+        The schema of ``Config`` (draft 2020-12, as pydantic writes it).
+    """
+    return Config.model_json_schema()
+
+# ------------------------------------------------------------------------------- loading
+
+def load(path: str | Path, overrides: typing.Sequence[str] = ()) -> Config:
+    """Read, override and validate a config file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    overrides : sequence of str
+        ``key.path=value`` items (``--set``); values are parsed as YAML scalars or lists.
+
+    Returns
+    -------
+    Config
+        The validated config.
+
+    Raises
+    ------
+    ConfigError
+        With every problem found, each naming its field path.
+    """
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(source, [Problem("", f"cannot read the file: {exc.strerror}")])
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ConfigError(source, [Problem("", f"not valid YAML{where}: {problem}")])
+    if not isinstance(data, dict):
+        raise ConfigError(source, [Problem("", f"expected a mapping of sections at the top "
+                                               f"level, got {_short(data)}")])
+    apply_overrides(data, overrides)
+    return validate(data, source=source)
+
+
+def validate(data: dict, *, source: str = "<config>") -> Config:
+    """Validate a config mapping (as read from YAML).
+
+    Parameters
+    ----------
+    data : dict
+        The document.
+    source : str
+        Where it came from, for messages.
+
+    Returns
+    -------
+    Config
+    """
+    try:
+        cfg = Config.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(source, [_describe(e) for e in exc.errors()]) from None
+    problems = check_physics(cfg)
+    if problems:
+        raise ConfigError(source, problems)
+    return cfg
+
+
+_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+
+
+def parse_key_path(key: str) -> list[str | int]:
+    """Split a field path into keys and list indices.
+
+    Parameters
+    ----------
+    key : str
+        A path such as ``rotor.bearings[1].gap``.
+
+    Returns
+    -------
+    list of str or int
+        E.g. ['rotor', 'bearings', 1, 'gap'].
+    """
+    parts: list[str | int] = []
+    pos = 0
+    while pos < len(key):
+        if parts and key[pos] == "." and isinstance(parts[-1], (str, int)):
+            pos += 1
+        m = _TOKEN.match(key, pos)
+        if not m:
+            raise ValueError(f"cannot read the key path {key!r} at character {pos + 1}")
+        parts.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
+        pos = m.end()
+    if not parts or not isinstance(parts[0], str):
+        raise ValueError(f"cannot read the key path {key!r}")
+    return parts
+
+
+def apply_overrides(data: dict, overrides: typing.Sequence[str]) -> None:
+    """Apply ``key.path=value`` overrides in place (values parsed by ``yaml.safe_load``).
+
+    Parameters
+    ----------
+    data : dict
+        The document as read from YAML; changed in place.
+    overrides : sequence of str
+        ``key.path=value`` items, e.g. ``weights.S=10`` or ``simulate.initial.q[1]=0``.
+
+    Raises
+    ------
+    ConfigError
+        For an override that cannot be read or applied.
+    """
+    problems = []
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            problems.append(Problem(item, "expected --set key.path=value"))
+            continue
+        try:
+            parts = parse_key_path(key)
+            value = yaml.safe_load(raw) if raw.strip() else None
+        except (ValueError, yaml.YAMLError) as exc:
+            problems.append(Problem(key, f"cannot read --set {item!r}: {exc}"))
+            continue
+        node: Any = data
+        for i, part in enumerate(parts[:-1]):
+            nxt = parts[i + 1]
+            if isinstance(part, int):
+                if not isinstance(node, list) or part >= len(node):
+                    problems.append(Problem(key, f"no list item [{part}] to set"))
+                    break
+                node = node[part]
+            else:
+                if not isinstance(node, dict):
+                    problems.append(Problem(key, f"{part!r} is not inside a mapping"))
+                    break
+                if node.get(part) is None:
+                    node[part] = [] if isinstance(nxt, int) else {}
+                node = node[part]
+        else:
+            last = parts[-1]
+            if isinstance(last, int):
+                if isinstance(node, list) and last < len(node):
+                    node[last] = value
+                else:
+                    problems.append(Problem(key, f"no list item [{last}] to set"))
+            elif isinstance(node, dict):
+                node[last] = value
+            else:
+                problems.append(Problem(key, f"{last!r} is not inside a mapping"))
+    if problems:
+        raise ConfigError("--set", problems)
+
+
+# -------------------------------------------------------------------------- messages
+
+def format_path(loc: typing.Sequence[str | int]) -> str:
+    """Format a location as a field path.
+
+    Parameters
+    ----------
+    loc : sequence of str or int
+        Keys and list indices, e.g. ('rotor', 'bearings', 1, 'gap').
+
+    Returns
+    -------
+    str
+        The path, e.g. ``rotor.bearings[1].gap``.
+    """
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _unwrap(annotation):
+    """The model class (or None) that a field annotation holds, through Optional/tuple."""
+    while True:
+        origin = typing.get_origin(annotation)
+        if origin is Annotated:
+            annotation = typing.get_args(annotation)[0]
+        elif origin in (Union, _pytypes.UnionType):
+            args = [a for a in typing.get_args(annotation) if a is not type(None)]
+            models = [a for a in args if isinstance(a, type) and issubclass(a, BaseModel)]
+            annotation = models[0] if models else args[0]
+        elif origin in (list, tuple):
+            annotation = typing.get_args(annotation)[0]
+        else:
+            return annotation if isinstance(annotation, type) and issubclass(
+                annotation, BaseModel) else None
+
+
+def _known_keys(loc) -> list[str]:
+    model = Config
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        model = _unwrap(field.annotation) if field else None
+        if model is None:
+            return []
+    return list(model.model_fields)
+
+
+def _describe(err: dict) -> Problem:
+    loc = tuple(p for p in err["loc"] if isinstance(p, (str, int)))
+    kind, value = err["type"], err.get("input")
+    path = format_path(loc)
+    if kind == "extra_forbidden":
+        close = difflib.get_close_matches(str(loc[-1]), _known_keys(loc[:-1]), n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        known = ", ".join(_known_keys(loc[:-1]))
+        return Problem(path, f"unknown key{hint}; expected one of: {known}")
+    if kind == "missing":
+        return Problem(path, "required, but missing")
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return Problem(path, f"expected a mapping of keys, got {_short(value)}")
+    if kind == "value_error":
+        return Problem(path, str(err["ctx"]["error"]))
+    if kind in ("tuple_type", "list_type"):
+        return Problem(path, f"expected a list, got {_short(value)}")
+    if kind == "string_type":
+        return Problem(path, f"expected a string, got {_short(value)}")
+    if kind == "bool_parsing" or kind == "bool_type":
+        return Problem(path, f"expected true or false, got {_short(value)}")
+    return Problem(path, f"{err['msg']}, got {_short(value)}")
+
+
+# ------------------------------------------------------------------------------ physics
+
+
+def initial_state(cfg: Config, plant):
+    """Initial plant state x0 and initial force u0 from a validated ``simulate:`` section.
+
+    Parameters
+    ----------
+    cfg : Config
+        A validated config.
+    plant : Plant
+        The plant built from it.
+
+    Returns
+    -------
+    tuple of ndarray or None
+        x0 (n,) and u0 (m,); (None, None) when the config has no ``simulate:`` section.
+    """
+    m = plant.n_inputs
+    if cfg.simulate is None:
+        return None, None
+    ini = cfg.simulate.initial
+    u0 = np.zeros(m) if ini.u is None else np.array(ini.u, dtype=float)
+    if plant.M is not None:
+        d = plant.M.shape[0]
+        q = np.zeros(d) if ini.q is None else np.array(ini.q, dtype=float)
+        qd = np.zeros(d) if ini.qdot is None else np.array(ini.qdot, dtype=float)
+        return np.concatenate([q, qd]), u0
+    return np.array(ini.x, dtype=float), u0

@@ -1,0 +1,206 @@
+"""Checks that need several fields: shapes, definiteness, stabilisability, detectability."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import Problem
+from .sections import Config, SimulateSection
+
+#: the largest simulation the loader accepts, in samples
+MAX_SAMPLES = 2_000_000
+
+def _shape_problem(path: str, arr: np.ndarray, shape: tuple[int, int], what: str):
+    if arr.shape != shape:
+        return Problem(path, f"expected a {shape[0]}x{shape[1]} matrix ({what}), got "
+                             f"{arr.shape[0]}x{arr.shape[1]}")
+    return None
+
+
+def _definiteness_problem(path: str, W: np.ndarray, *, strict: bool, unit: str | None):
+    unit = f" {unit}" if unit else ""
+    asym = np.max(np.abs(W - W.T)) if W.size else 0.0
+    scale = max(1.0, float(np.max(np.abs(W)))) if W.size else 1.0
+    if asym > 1e-9 * scale:
+        return Problem(path, f"expected a symmetric matrix{unit}, got one with "
+                             f"|W - W'|max = {asym:.3g}")
+    low = float(np.min(np.linalg.eigvalsh(0.5 * (W + W.T))))
+    tol = 1e-12 * scale
+    if strict and low <= tol:
+        return Problem(path, f"expected a positive definite matrix{unit}, got smallest "
+                             f"eigenvalue {low:.3g}")
+    if not strict and low < -tol:
+        return Problem(path, f"expected a positive semidefinite matrix{unit}, got "
+                             f"smallest eigenvalue {low:.3g}")
+    return None
+
+
+def _uncontrollable_modes(A, B, tol=1e-9) -> list[complex]:
+    """Eigenvalues with Re >= 0 at which rank [A - λI, B] < n (PBH test)."""
+    n = A.shape[0]
+    bad = []
+    for lam in np.linalg.eigvals(A):
+        if lam.real < -tol * max(1.0, abs(lam)):
+            continue
+        s = np.linalg.svd(np.hstack([A - lam * np.eye(n), B]), compute_uv=False)
+        if s[-1] <= tol * max(1.0, s[0]):
+            bad.append(complex(lam))
+    return bad
+
+
+def _fmt_modes(modes: list[complex]) -> str:
+    return ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in modes[:4])
+
+
+def check_physics(cfg: Config) -> list[Problem]:
+    """Checks that need several fields: shapes, definiteness, stabilisability, detectability.
+
+    Parameters
+    ----------
+    cfg : Config
+        A structurally valid config.
+
+    Returns
+    -------
+    list of Problem
+        Empty when the config can be used.
+    """
+    from ..design.lqr import augment
+    from ..design.weights import augmented_weight, resolve_weights
+    from ..model import build_plant
+
+    problems: list[Problem] = []
+
+    def add(p):
+        if p is not None:
+            problems.append(p)
+
+    plant_cfg = cfg.plant
+    if plant_cfg.second_order is not None:
+        so = plant_cfg.second_order
+        base = "plant.second_order"
+        M, K, F = (np.array(x) for x in (so.M, so.K, so.F))
+        d = M.shape[0]
+        add(_shape_problem(f"{base}.M", M, (d, d), "square"))
+        add(_shape_problem(f"{base}.K", K, (d, d), "same size as M"))
+        if F.shape[0] != d:
+            add(Problem(f"{base}.F", f"expected {d} rows (one per degree of freedom in M), "
+                                     f"got {F.shape[0]}"))
+        if so.C is not None:
+            add(_shape_problem(f"{base}.C", np.array(so.C), (d, d), "same size as M"))
+        if M.shape == (d, d):
+            add(_definiteness_problem(f"{base}.M", M, strict=True, unit="[kg]"))
+        if so.dofs is not None and len(so.dofs) != d:
+            add(Problem(f"{base}.dofs", f"expected {d} names, got {len(so.dofs)}"))
+        m = F.shape[1]
+    else:
+        ss = plant_cfg.state_space
+        A, B = np.array(ss.A), np.array(ss.B)
+        n = A.shape[0]
+        add(_shape_problem("plant.state_space.A", A, (n, n), "square"))
+        if B.shape[0] != n:
+            add(Problem("plant.state_space.B", f"expected {n} rows (one per state), "
+                                               f"got {B.shape[0]}"))
+        if ss.states is not None and len(ss.states) != n:
+            add(Problem("plant.state_space.states", f"expected {n} names, got "
+                                                    f"{len(ss.states)}"))
+        m = B.shape[1]
+    if plant_cfg.inputs is not None and len(plant_cfg.inputs) != m:
+        add(Problem("plant.inputs", f"expected {m} names (one per input), got "
+                                    f"{len(plant_cfg.inputs)}"))
+    if problems:
+        return problems
+
+    plant = build_plant(plant_cfg)
+    n = plant.n_states
+    if cfg.weights.Q == "energy" and plant.M is None:
+        add(Problem("weights.Q", "'energy' needs a second-order plant (M and K); give Q as "
+                                 "a number, a list or a matrix"))
+    for key in ("R", "S"):
+        if getattr(cfg.weights, key) == "energy":
+            add(Problem(f"weights.{key}", "'energy' is a state weight; give a number, a "
+                                          "list or a matrix"))
+    if "lqr_rate" in cfg.kinds and cfg.weights.S is None:
+        add(Problem("weights.S", "required by lqr_rate (the force-rate weight "
+                                 "[1/(input unit/s)^2]), but missing"))
+    if problems:
+        return problems
+    weights = resolve_weights(cfg.weights, plant)
+    for key, W, size, strict, what in (("Q", weights.Q, n, False, "one row per state"),
+                                       ("R", weights.R, m, True, "one row per input"),
+                                       ("S", weights.S, m, True, "one row per input")):
+        if W is None:
+            continue
+        spec = getattr(cfg.weights, key)
+        if isinstance(spec, tuple) and not isinstance(spec[0], tuple):
+            bad = None if len(spec) == size else Problem(
+                f"weights.{key}", f"expected {size} diagonal values ({what}), got {len(spec)}")
+        else:
+            bad = _shape_problem(f"weights.{key}", W, (size, size), what)
+        if bad is None and key == "Q" and cfg.weights.Q == "energy":
+            bad = _definiteness_problem("weights.Q", W, strict=False,
+                                        unit="(Q = energy = blockdiag(K, M), so K must be "
+                                             "positive semidefinite; give Q explicitly)")
+        elif bad is None:
+            bad = _definiteness_problem(f"weights.{key}", W, strict=strict, unit=None)
+        add(bad)
+    if problems:
+        return problems
+
+    for kind in cfg.kinds:
+        if kind == "lqr":
+            A, B, Qw = plant.A, plant.B, weights.Q
+            pair = "(A, B)"
+        else:
+            (A, B), Qw = augment(plant), augmented_weight(weights)
+            pair = "the augmented pair (A_a, B_a) of lqr_rate"
+        bad = _uncontrollable_modes(A, B)
+        if bad:
+            add(Problem("plant", f"{pair} is not stabilisable: the modes at "
+                                 f"{_fmt_modes(bad)} rad/s cannot be moved by the inputs"))
+        bad = _uncontrollable_modes(A.T, Qw)
+        if bad:
+            add(Problem("weights.Q", f"{kind}: (A, Q^1/2) is not detectable: the modes at "
+                                     f"{_fmt_modes(bad)} rad/s are not weighted by Q; "
+                                     f"weight the states they move"))
+    if cfg.simulate is not None:
+        problems += _check_simulate(cfg.simulate, plant)
+    return problems
+
+
+def _check_simulate(sim: SimulateSection, plant) -> list[Problem]:
+    problems = []
+    ini = sim.initial
+    if plant.M is not None:
+        d = plant.M.shape[0]
+        if ini.x is not None:
+            problems.append(Problem("simulate.initial.x", "a second-order plant takes q and "
+                                                          "qdot, not x"))
+        if ini.q is None and ini.qdot is None:
+            problems.append(Problem("simulate.initial", "expected q [m] and/or qdot [m/s]"))
+        for key in ("q", "qdot"):
+            vec = getattr(ini, key)
+            if vec is not None and len(vec) != d:
+                problems.append(Problem(f"simulate.initial.{key}",
+                                        f"expected {d} values (one per degree of freedom), "
+                                        f"got {len(vec)}"))
+    else:
+        for key in ("q", "qdot"):
+            if getattr(ini, key) is not None:
+                problems.append(Problem(f"simulate.initial.{key}",
+                                        "a state-space plant takes x, not q and qdot"))
+        if ini.x is None:
+            problems.append(Problem("simulate.initial.x", "required, but missing"))
+        elif len(ini.x) != plant.n_states:
+            problems.append(Problem("simulate.initial.x", f"expected {plant.n_states} values "
+                                                          f"(one per state), got {len(ini.x)}"))
+    if ini.u is not None and len(ini.u) != plant.n_inputs:
+        problems.append(Problem("simulate.initial.u", f"expected {plant.n_inputs} values "
+                                                      f"(one per input), got {len(ini.u)}"))
+    if sim.dt >= sim.t_end:
+        problems.append(Problem("simulate.dt", f"expected less than t_end = {sim.t_end:g} s, "
+                                               f"got {sim.dt:g} s"))
+    elif sim.t_end / sim.dt > MAX_SAMPLES:
+        problems.append(Problem("simulate.dt", f"t_end/dt = {sim.t_end / sim.dt:.3g} samples, "
+                                               f"more than {MAX_SAMPLES:,}; raise dt [s]"))
+    return problems

@@ -40,6 +40,13 @@ class Plant:
         given in second-order form; the states are then x = [q; q'].
     F : (ndof, m) ndarray or None
         Force input matrix of the second-order form.
+    state_positions : (n,) ndarray or None
+        Position [m] of the rotor node each state belongs to (NaN for states that are not
+        at a node, e.g. modal coordinates); None for plants without geometry.
+    Cy : (p, n) ndarray or None
+        Sensor outputs y = Cy x [V], when the plant has sensors.
+    outputs : tuple of str
+        Names of the p sensor outputs.
     """
 
     A: np.ndarray
@@ -50,6 +57,9 @@ class Plant:
     C: np.ndarray | None = None
     K: np.ndarray | None = None
     F: np.ndarray | None = None
+    state_positions: np.ndarray | None = None
+    Cy: np.ndarray | None = None
+    outputs: tuple[str, ...] = ()
 
     def __post_init__(self):
         _freeze(self)

@@ -41,7 +41,7 @@ BAD = [
     ("unknown-plant-key", lambda d: _set(d, "plant.second_order.KK", [[1]]),
      r"^plant\.second_order\.KK$", r"did you mean K\?"),
     ("missing-weights", lambda d: _delete(d, "weights"),
-     r"^weights$", r"required, but missing"),
+     r"^weights$", r"required by controller, but missing"),
     ("missing-R", lambda d: _delete(d, "weights.R"),
      r"^weights\.R$", r"required, but missing"),
     ("bad-controller-type", lambda d: _set(d, "controller.type", "lqr_rat"),

@@ -108,6 +108,7 @@ def validate(data: dict, *, source: str = "<config>") -> Config:
         cfg = Config.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(source, [_describe(e) for e in exc.errors()]) from None
+    cfg._source = source
     problems = check_physics(cfg)
     if problems:
         raise ConfigError(source, problems)

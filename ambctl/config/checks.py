@@ -55,6 +55,9 @@ def _fmt_modes(modes: list[complex]) -> str:
 def check_physics(cfg: Config) -> list[Problem]:
     """Checks that need several fields: shapes, definiteness, stabilisability, detectability.
 
+    For a rotor, the geometry is checked here; the weights and the stabilisability are
+    checked by ``check_design`` on the (reduced) model, which the pipeline builds first.
+
     Parameters
     ----------
     cfg : Config
@@ -65,17 +68,32 @@ def check_physics(cfg: Config) -> list[Problem]:
     list of Problem
         Empty when the config can be used.
     """
-    from ..design.lqr import augment
-    from ..design.weights import augmented_weight, resolve_weights
     from ..model import build_plant
 
+    problems: list[Problem] = []
+    if cfg.controller is not None and cfg.weights is None:
+        problems.append(Problem("weights", "required by controller, but missing"))
+    if cfg.weights is not None and cfg.controller is None:
+        problems.append(Problem("controller", "required with weights, but missing"))
+    if cfg.rotor is not None:
+        problems += check_rotor(cfg)
+        return problems
+    if cfg.reduce is not None:
+        problems.append(Problem("reduce", "reduction works on a rotor model (rotor:), not on "
+                                          "explicit matrices"))
+    problems += _check_matrices(cfg.plant)
+    if problems:
+        return problems
+    return check_design(cfg, build_plant(cfg.plant))
+
+
+def _check_matrices(plant_cfg) -> list[Problem]:
     problems: list[Problem] = []
 
     def add(p):
         if p is not None:
             problems.append(p)
 
-    plant_cfg = cfg.plant
     if plant_cfg.second_order is not None:
         so = plant_cfg.second_order
         base = "plant.second_order"
@@ -108,10 +126,41 @@ def check_physics(cfg: Config) -> list[Problem]:
     if plant_cfg.inputs is not None and len(plant_cfg.inputs) != m:
         add(Problem("plant.inputs", f"expected {m} names (one per input), got "
                                     f"{len(plant_cfg.inputs)}"))
-    if problems:
-        return problems
+    return problems
 
-    plant = build_plant(plant_cfg)
+
+def check_design(cfg: Config, plant) -> list[Problem]:
+    """Weights against the plant, stabilisability and detectability, the initial state.
+
+    Parameters
+    ----------
+    cfg : Config
+        A structurally valid config.
+    plant : Plant
+        The plant the controllers are designed for (reduced, for a rotor).
+
+    Returns
+    -------
+    list of Problem
+        Empty when the design can be attempted.
+    """
+    from ..design.lqr import augment
+    from ..design.weights import augmented_weight, resolve_weights
+
+    problems: list[Problem] = []
+
+    def add(p):
+        if p is not None:
+            problems.append(p)
+
+    if cfg.simulate is not None:
+        problems += _check_simulate(cfg.simulate, plant)
+    if cfg.controller is None:
+        return problems
+    m = plant.n_inputs
+    if m == 0:
+        return problems + [Problem("rotor.bearings" if cfg.rotor else "plant",
+                                   "the plant has no inputs to control")]
     n = plant.n_states
     if cfg.weights.Q == "energy" and plant.M is None:
         add(Problem("weights.Q", "'energy' needs a second-order plant (M and K); give Q as "
@@ -125,7 +174,10 @@ def check_physics(cfg: Config) -> list[Problem]:
                                  "[1/(input unit/s)^2]), but missing"))
     if problems:
         return problems
-    weights = resolve_weights(cfg.weights, plant)
+    try:
+        weights = resolve_weights(cfg.weights, plant)
+    except ValueError as exc:
+        return problems + [Problem("weights.Q", str(exc))]
     for key, W, size, strict, what in (("Q", weights.Q, n, False, "one row per state"),
                                        ("R", weights.R, m, True, "one row per input"),
                                        ("S", weights.S, m, True, "one row per input")):
@@ -163,8 +215,6 @@ def check_physics(cfg: Config) -> list[Problem]:
             add(Problem("weights.Q", f"{kind}: (A, Q^1/2) is not detectable: the modes at "
                                      f"{_fmt_modes(bad)} rad/s are not weighted by Q; "
                                      f"weight the states they move"))
-    if cfg.simulate is not None:
-        problems += _check_simulate(cfg.simulate, plant)
     return problems
 
 
@@ -203,4 +253,104 @@ def _check_simulate(sim: SimulateSection, plant) -> list[Problem]:
     elif sim.t_end / sim.dt > MAX_SAMPLES:
         problems.append(Problem("simulate.dt", f"t_end/dt = {sim.t_end / sim.dt:.3g} samples, "
                                                f"more than {MAX_SAMPLES:,}; raise dt [s]"))
+    return problems
+
+
+def _positions_problem(path: str, at: float, nodes: np.ndarray) -> Problem | None:
+    from ..model.rotor import NODE_TOLERANCE
+
+    length = float(nodes[-1])
+    if at > length + NODE_TOLERANCE:
+        return Problem(path, f"expected a position on the shaft, 0 to {length:g} m, got "
+                             f"{at:g} m")
+    i = int(np.argmin(np.abs(nodes - at)))
+    if abs(nodes[i] - at) <= NODE_TOLERANCE:
+        return None
+    lo = nodes[nodes < at].max() if np.any(nodes < at) else nodes[0]
+    hi = nodes[nodes > at].min() if np.any(nodes > at) else nodes[-1]
+    return Problem(path, f"expected a position on an element node, got {at:g} m; the "
+                         f"nearest nodes are at {lo:.6g} m and {hi:.6g} m (change the "
+                         f"position or the shaft's elements)")
+
+
+def check_rotor(cfg: Config) -> list[Problem]:
+    """Geometry of a ``rotor:`` section: materials, positions on nodes, supports, names.
+
+    Parameters
+    ----------
+    cfg : Config
+        A structurally valid config with a rotor.
+
+    Returns
+    -------
+    list of Problem
+        Empty when the rotor can be built.
+    """
+    import difflib
+
+    from ..model.rotor import materials, mesh
+
+    rotor = cfg.rotor
+    problems: list[Problem] = []
+    known = materials(rotor)
+
+    def material(path, name):
+        if name is not None and name not in known:
+            close = difflib.get_close_matches(name, list(known), n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            problems.append(Problem(path, f"unknown material {name!r}{hint}; known: "
+                                          f"{', '.join(known)}"))
+
+    for i, sec in enumerate(rotor.shaft):
+        material(f"rotor.shaft[{i}].material", sec.material)
+    for i, disc in enumerate(rotor.discs):
+        material(f"rotor.discs[{i}].material", disc.material)
+    nodes = mesh(rotor)
+    node_of = {}
+    for group in ("discs", "masses", "supports", "bearings", "actuators", "sensors"):
+        for i, item in enumerate(getattr(rotor, group)):
+            p = _positions_problem(f"rotor.{group}[{i}].at", item.at, nodes)
+            if p:
+                problems.append(p)
+            else:
+                node_of[(group, i)] = int(np.argmin(np.abs(nodes - item.at)))
+    seen: dict[int, int] = {}
+    for i, _ in enumerate(rotor.supports):
+        n = node_of.get(("supports", i))
+        if n is None:
+            continue
+        if n in seen:
+            problems.append(Problem(f"rotor.supports[{i}].at", f"two supports at one node "
+                                    f"({nodes[n]:g} m, also rotor.supports[{seen[n]}])"))
+        seen[n] = i
+    rigid = {node_of[("supports", i)] for i, s in enumerate(rotor.supports)
+             if s.type == "rigid" and ("supports", i) in node_of}
+    for group in ("bearings", "actuators", "sensors"):
+        for i, _ in enumerate(getattr(rotor, group)):
+            n = node_of.get((group, i))
+            if n is not None and n in rigid:
+                problems.append(Problem(f"rotor.{group}[{i}].at", f"at a rigid support "
+                                        f"({nodes[n]:g} m), whose displacements are held"))
+    names: dict[str, str] = {}
+    for group in ("bearings", "actuators"):
+        for i, item in enumerate(getattr(rotor, group)):
+            if item.name in names:
+                problems.append(Problem(f"rotor.{group}[{i}].name", f"name {item.name!r} "
+                                        f"is used twice (also {names[item.name]})"))
+            names[item.name] = f"rotor.{group}[{i}]"
+    sensor_names: dict[str, int] = {}
+    for i, sen in enumerate(rotor.sensors):
+        if sen.name in sensor_names:
+            problems.append(Problem(f"rotor.sensors[{i}].name", f"name {sen.name!r} is used "
+                                    f"twice (also rotor.sensors[{sensor_names[sen.name]}])"))
+        sensor_names[sen.name] = i
+    if cfg.reduce is not None:
+        for i, master in enumerate(cfg.reduce.masters):
+            p = _positions_problem(f"reduce.masters[{i}].at", master.at, nodes)
+            if p:
+                problems.append(p)
+            elif rotor.planar and set(master.dofs) - {"x", "tx"}:
+                if "dofs" in master.model_fields_set:
+                    problems.append(Problem(f"reduce.masters[{i}].dofs",
+                                            "a planar rotor has only x and tx"))
     return problems

@@ -11,7 +11,7 @@ import difflib
 import math
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import AfterValidator, BeforeValidator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict
 
 #: controller types the design stage knows
 CONTROLLER_TYPES = ("lqr", "lqr_rate")
@@ -62,7 +62,35 @@ def _as_matrix(value: Any) -> tuple[tuple[float, ...], ...]:
     return rows
 
 
+class ScaledDiagonal(BaseModel):
+    """A diagonal weight, scaled at the rotor nodes at given positions."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    diagonal: float = 1.0
+    scale_at: tuple[tuple[float, float], ...] = ()   # (position [m], factor)
+
+
+def _as_scaled(value: dict) -> ScaledDiagonal:
+    unknown = set(value) - {"diagonal", "scale_at"}
+    if unknown:
+        raise ValueError(f"unknown key {sorted(unknown)[0]!r} in a scaled weight; expected "
+                         "diagonal and scale_at")
+    diagonal = _as_number(value.get("diagonal", 1.0))
+    items = value.get("scale_at", [])
+    if not isinstance(items, list):
+        raise ValueError(f"scale_at: expected a list of {{at [m], factor}}, got {short(items)}")
+    pairs = []
+    for i, item in enumerate(items):
+        if not isinstance(item, dict) or set(item) != {"at", "factor"}:
+            raise ValueError(f"scale_at[{i}]: expected {{at: position [m], factor: number}}, "
+                             f"got {short(item)}")
+        pairs.append((_as_number(item["at"]), _as_number(item["factor"])))
+    return ScaledDiagonal(diagonal=diagonal, scale_at=tuple(pairs))
+
+
 def _as_weight(value: Any):
+    if isinstance(value, dict):
+        return _as_scaled(value)
     if isinstance(value, str) and value.strip().lower() == "energy":
         return "energy"
     if isinstance(value, (list, tuple)):
@@ -77,8 +105,9 @@ def _as_weight(value: Any):
             return _as_number(value)
         except ValueError:
             pass
-    raise ValueError("expected 'energy', a number (times I), a list (the diagonal) or a "
-                     f"full matrix, got {short(value)}")
+    raise ValueError("expected 'energy', a number (times I), a list (the diagonal), a "
+                     "full matrix or {diagonal, scale_at: [{at, factor}]}, got "
+                     f"{short(value)}")
 
 
 def _positive(unit: str):
@@ -106,8 +135,54 @@ Number = Annotated[float, BeforeValidator(_as_number)]
 Vector = Annotated[tuple[float, ...], BeforeValidator(_as_vector)]
 Matrix = Annotated[tuple[tuple[float, ...], ...], BeforeValidator(_as_matrix)]
 WeightSpec = Annotated[Union[Literal["energy"], float, tuple[float, ...],
-                             tuple[tuple[float, ...], ...]], BeforeValidator(_as_weight)]
+                             tuple[tuple[float, ...], ...], ScaledDiagonal],
+                       BeforeValidator(_as_weight)]
 Seconds = Annotated[float, BeforeValidator(_as_number), AfterValidator(_positive("s"))]
 ControllerType = Annotated[Literal["lqr", "lqr_rate"],
                            BeforeValidator(_choice(CONTROLLER_TYPES))]
 Names = tuple[str, ...]
+
+
+def _non_negative(unit: str):
+    def check(x: float) -> float:
+        if x < 0:
+            raise ValueError(f"expected a number >= 0 [{unit}], got {x:g}")
+        return x
+    return check
+
+
+def _negative(unit: str):
+    def check(x: float) -> float:
+        if not x < 0:
+            raise ValueError(f"expected a negative number [{unit}], got {x:g}")
+        return x
+    return check
+
+
+def _as_count(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"expected a whole number >= 1, got {short(value)}")
+    return value
+
+
+def positive(unit: str):
+    """A number > 0 in the given unit (for the message)."""
+    return Annotated[float, BeforeValidator(_as_number), AfterValidator(_positive(unit))]
+
+
+def non_negative(unit: str):
+    """A number >= 0 in the given unit (for the message)."""
+    return Annotated[float, BeforeValidator(_as_number), AfterValidator(_non_negative(unit))]
+
+
+def negative(unit: str):
+    """A number < 0 in the given unit (for the message)."""
+    return Annotated[float, BeforeValidator(_as_number), AfterValidator(_negative(unit))]
+
+
+def choice(*options: str):
+    """One of the given strings, with a "did you mean" when it is close to one."""
+    return Annotated[Literal[options], BeforeValidator(_choice(options))]
+
+
+Count = Annotated[int, BeforeValidator(_as_count)]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
 from .fields import ControllerType, Matrix, Names, Seconds, Vector, WeightSpec
 
@@ -77,19 +77,249 @@ class OutputSection(_Section):
     plots: bool = Field(True, description="write PNG plots")
 
 
+# ---------------------------------------------------------------------------------- rotor
+
+from .fields import Count, choice, negative, non_negative, positive  # noqa: E402
+
+Metres = positive("m")
+Position = non_negative("m")
+
+#: built-in materials, overridable in rotor.materials
+MATERIAL_PRESETS = {
+    "steel": {"E": 211.0e9, "rho": 7810.0, "nu": 0.3},
+    "aluminium": {"E": 70.0e9, "rho": 2700.0, "nu": 0.33},
+}
+
+
+class Material(_Section):
+    E: positive("Pa") = Field(description="Young's modulus [Pa]")
+    rho: non_negative("kg/m^3") = Field(description="density [kg/m^3]; 0: massless "
+                                                    "(stiffness only)")
+    nu: non_negative("-") = Field(0.3, description="Poisson's ratio [-]")
+
+    @model_validator(mode="after")
+    def _nu(self):
+        if not self.nu < 0.5:
+            raise ValueError(f"nu: expected a Poisson's ratio below 0.5 [-], got {self.nu:g}")
+        return self
+
+
+class ShaftSection(_Section):
+    length: Metres = Field(description="section length [m]")
+    diameter: Metres = Field(description="outer diameter [m]")
+    bore: Position = Field(0.0, description="inner diameter [m]")
+    elements: Count = Field(1, description="number of equal elements")
+    material: str = "steel"
+
+    @model_validator(mode="after")
+    def _bore(self):
+        if self.bore >= self.diameter:
+            raise ValueError(f"expected bore < diameter = {self.diameter:g} m, got bore = "
+                             f"{self.bore:g} m")
+        return self
+
+
+class Disc(_Section):
+    """A rigid disc: from geometry (diameter, thickness, material) or from inertias."""
+
+    at: Position = Field(description="position from the left end [m]")
+    diameter: Metres | None = None
+    bore: Position = 0.0
+    thickness: Metres | None = None
+    material: str | None = None
+    mass: positive("kg") | None = None
+    Ip: non_negative("kg m^2") | None = Field(None, description="polar inertia [kg m^2]")
+    Id: non_negative("kg m^2") | None = Field(None, description="diametral inertia [kg m^2]")
+
+    @model_validator(mode="after")
+    def _one_form(self):
+        geometry = self.diameter is not None or self.thickness is not None
+        if geometry and self.mass is not None:
+            raise ValueError("expected either geometry (diameter, thickness, material) or "
+                             "inertias (mass, Ip, Id), not both")
+        if geometry and (self.diameter is None or self.thickness is None):
+            raise ValueError("expected both diameter [m] and thickness [m]")
+        if not geometry and self.mass is None:
+            raise ValueError("expected diameter and thickness [m], or mass [kg]")
+        if geometry and self.bore >= self.diameter:
+            raise ValueError(f"expected bore < diameter = {self.diameter:g} m, got "
+                             f"{self.bore:g} m")
+        return self
+
+
+class LumpedMass(_Section):
+    at: Position
+    mass: positive("kg")
+    Id: non_negative("kg m^2") = 0.0
+    Ip: non_negative("kg m^2") = 0.0
+
+
+class Support(_Section):
+    """rigid: the displacements at the node are held at zero; spring: k and c."""
+
+    at: Position
+    type: choice("rigid", "spring") = "rigid"
+    k: non_negative("N/m") | None = Field(None, description="stiffness [N/m] (spring)")
+    c: non_negative("N s/m") = Field(0.0, description="damping [N s/m] (spring)")
+
+    @model_validator(mode="after")
+    def _spring(self):
+        if self.type == "spring" and self.k is None:
+            raise ValueError("a spring support needs k [N/m]")
+        if self.type == "rigid" and (self.k is not None or self.c):
+            raise ValueError("a rigid support takes no k or c (use type: spring)")
+        return self
+
+
+class Bias(_Section):
+    """Bias of a magnet pair: the force of one magnet, or its construction."""
+
+    gap: Metres = Field(description="nominal air gap h0 [m]")
+    current: positive("A") = Field(description="bias current i0 [A]")
+    force: positive("N") | None = Field(None, description="bias force p0 of one magnet [N]")
+    turns: positive("-") | None = None
+    pole_area: positive("m^2") | None = None
+    pole_angle: non_negative("rad") = Field(0.0, description="pole angle from the force "
+                                                             "axis [rad]")
+
+    @model_validator(mode="after")
+    def _form(self):
+        built = self.turns is not None or self.pole_area is not None
+        if self.force is not None and built:
+            raise ValueError("expected either force [N] or turns and pole_area, not both")
+        if self.force is None and (self.turns is None or self.pole_area is None):
+            raise ValueError("expected force [N], or turns and pole_area [m^2]")
+        return self
+
+
+class Bearing(_Section):
+    """A magnetic bearing: coil-current input, f = k_i i + k_s x (k_s < 0)."""
+
+    name: str
+    at: Position
+    k_i: positive("N/A") | None = Field(None, description="current gain [N/A]")
+    k_s: negative("N/m") | None = Field(None, description="negative stiffness [N/m]")
+    bias: Bias | None = None
+
+    @model_validator(mode="after")
+    def _form(self):
+        given = (self.k_i is not None, self.k_s is not None)
+        if self.bias is not None and any(given):
+            raise ValueError("expected either k_i and k_s, or bias, not both")
+        if self.bias is None and not all(given):
+            raise ValueError("expected k_i [N/A] and k_s [N/m, < 0], or bias")
+        return self
+
+
+class Actuator(_Section):
+    """A force actuator: its input is the force itself [N]."""
+
+    name: str
+    at: Position
+
+
+class Sensor(_Section):
+    name: str
+    at: Position
+    gain: positive("V/m") = Field(1.0, description="sensitivity [V/m]")
+
+
+class RayleighDamping(_Section):
+    alpha: non_negative("1/s") = 0.0
+    beta: non_negative("s") = 0.0
+
+
+class Damping(_Section):
+    """modal: one damping ratio for every elastic mode; or rayleigh: C = αM + βK."""
+
+    modal: non_negative("-") | None = Field(None, description="damping ratio [-]")
+    rayleigh: RayleighDamping | None = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.modal is None) == (self.rayleigh is None):
+            raise ValueError("expected exactly one of modal, rayleigh")
+        return self
+
+
+class RotorSection(_Section):
+    """Rotor geometry; positions ``at`` are metres from the left end, on element nodes."""
+
+    beam: choice("timoshenko", "rayleigh", "euler_bernoulli") = "timoshenko"
+    planar: bool = Field(False, description="one plane, 2 DOF per node (x, tx)")
+    shear_coefficient: positive("-") | None = Field(
+        None, description="Timoshenko shear coefficient; Cowper's for the section if omitted")
+    materials: dict[str, Material] = Field(default_factory=dict)
+    shaft: tuple[ShaftSection, ...] = Field(min_length=1)
+    discs: tuple[Disc, ...] = ()
+    masses: tuple[LumpedMass, ...] = ()
+    supports: tuple[Support, ...] = ()
+    bearings: tuple[Bearing, ...] = ()
+    actuators: tuple[Actuator, ...] = ()
+    sensors: tuple[Sensor, ...] = ()
+    damping: Damping | None = None
+    speed_rpm: non_negative("rpm") = Field(0.0, description="design speed [rpm]")
+
+
+class Analysis(_Section):
+    speeds_rpm: tuple[non_negative("rpm"), ...] = (0.0,)
+    modes: Count = Field(12, description="number of modes to report at each speed")
+
+
+class Master(_Section):
+    at: Position
+    dofs: tuple[choice("x", "y", "tx", "ty"), ...] = ("x", "y", "tx", "ty")
+
+
+class Reduce(_Section):
+    """Model reduction: guyan (masters), modal (lowest modes) or balanced (order)."""
+
+    method: choice("guyan", "modal", "balanced")
+    masters: tuple[Master, ...] = ()
+    modes: Count | None = None
+    order: Count | None = None
+    error_up_to_hz: positive("Hz") | None = Field(
+        None, description="frequency up to which the response error is measured [Hz]")
+
+    @model_validator(mode="after")
+    def _args(self):
+        need = {"guyan": "masters", "modal": "modes", "balanced": "order"}[self.method]
+        if not getattr(self, need):
+            raise ValueError(f"method {self.method} needs {need}")
+        return self
+
+
 class Config(_Section):
-    """A whole ambctl config."""
+    """A whole ambctl config: a plant (explicit matrices or rotor geometry), weights, a
+    controller, and optionally analysis, reduction, simulation and output settings."""
 
     name: str | None = Field(None, description="short name of the machine or case")
     description: str | None = None
-    plant: PlantSection
-    weights: WeightsSection
-    controller: ControllerSection
+    plant: PlantSection | None = None
+    rotor: RotorSection | None = None
+    analysis: Analysis | None = None
+    reduce: Reduce | None = None
+    weights: WeightsSection | None = None
+    controller: ControllerSection | None = None
     simulate: SimulateSection | None = None
     output: OutputSection = OutputSection()
+    _source: str = PrivateAttr("<config>")
+
+    @property
+    def source(self) -> str:
+        """The file (or other source) the config was read from, for messages."""
+        return self._source
+
+    @model_validator(mode="after")
+    def _one_plant(self):
+        if (self.plant is None) == (self.rotor is None):
+            raise ValueError("expected exactly one of plant (matrices), rotor (geometry)")
+        return self
 
     @property
     def kinds(self) -> tuple[str, ...]:
         """The controller types to design: the main one first, then those compared."""
+        if self.controller is None:
+            return ()
         return (self.controller.type,) + tuple(
             k for k in dict.fromkeys(self.controller.compare) if k != self.controller.type)

@@ -147,3 +147,57 @@ def evaluate(controller: Controller, weights: Weights, x0=None, u0=None) -> Eval
         checks.append(Check("cost_finite", bool(np.isfinite(cost.J) and cost.J >= 0),
                             f"J = {cost.J:.6g}"))
     return Evaluation(controller=controller, cost=cost, checks=tuple(checks))
+
+
+def full_model_loop(controller: Controller, full, projection: np.ndarray) -> np.ndarray:
+    """Closed-loop state matrix of a reduced-model state feedback on the full model.
+
+    The reduced state is x_r = P x_full (P the reduction's projection), so the law acts
+    on the full model as u = -G P x (``lqr``) or du/dt = -G [u; P x] (``lqr_rate``).
+
+    Parameters
+    ----------
+    controller : Controller
+        A design on the reduced plant.
+    full : Plant
+        The full (unreduced) plant.
+    projection : (r, n) ndarray
+        P.
+
+    Returns
+    -------
+    ndarray
+        The full closed loop's state matrix (n, n) or (m + n, m + n).
+    """
+    G = controller.gain
+    if controller.kind == "lqr":
+        return full.A - full.B @ G @ projection
+    m = full.n_inputs
+    return np.block([[-G[:, :m], -G[:, m:] @ projection], [full.B, full.A]])
+
+
+def full_model_check(controller: Controller, full, projection: np.ndarray) -> Check:
+    """Whether a reduced-model design stabilises the full model (spillover check).
+
+    Parameters
+    ----------
+    controller : Controller
+        A design on the reduced plant.
+    full : Plant
+        The full (unreduced) plant.
+    projection : (r, n) ndarray
+        x_r = P x_full.
+
+    Returns
+    -------
+    Check
+        ``full_model_stable``, with the largest real part and the smallest damping ratio
+        of the full closed loop's poles.
+    """
+    poles = np.linalg.eigvals(full_model_loop(controller, full, projection))
+    mag = np.abs(poles)
+    zeta = np.where(mag > 0, -poles.real / np.where(mag > 0, mag, 1.0), 1.0)
+    return Check("full_model_stable", is_stable(poles),
+                 f"on the full model ({len(poles)} states): largest real part "
+                 f"{stability_margin(poles):.6g} 1/s, smallest damping ratio "
+                 f"{float(np.min(zeta)):.4g}")

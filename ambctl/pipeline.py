@@ -1,7 +1,8 @@
 """The whole pipeline as one library call: ``run(cfg, until=...)``.
 
-model -> design (every controller type asked for, each evaluated on the same cost)
--> simulate. The CLI is a thin layer over this function.
+model (explicit matrices, or the FE rotor and its modes) -> reduce (rotor only, when
+configured) -> design (every controller type asked for, each evaluated on the same cost,
+and checked on the full model) -> simulate. The CLI is a thin layer over this function.
 """
 
 from __future__ import annotations
@@ -9,15 +10,17 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .config import Config, initial_state
-from .cost import evaluate
+from .cost import evaluate, full_model_check
 from .design import design
 from .design.weights import resolve_weights
+from .errors import ConfigError, Problem
 from .model import build_plant
-from .simulate import simulate
 from .types import Evaluation, Plant, SimResult, Weights
 
-STAGES = ("model", "design", "simulate")
+STAGES = ("model", "reduce", "design", "simulate")
 
 
 @dataclass(frozen=True)
@@ -29,23 +32,35 @@ class RunResult:
     config : Config
         The validated config that was run.
     plant : Plant
-        The model.
-    weights : Weights
-        The cost weights.
+        The plant the controllers are designed for (reduced, for a reduced rotor).
+    weights : Weights or None
+        The cost weights (None before the design stage).
     designs : dict of str to Evaluation
         Each controller type, the main one first.
     simulations : dict of str to SimResult
         Responses of each controller (empty unless simulated).
     timings : dict of str to float
         Wall time of each stage [s].
+    rotor : RotorModel or None
+        The full FE model, for a rotor.
+    reduced : ReducedModel or None
+        The reduction and its error, when configured.
+    modes : tuple of ModeSet
+        Modes at each ``analysis.speeds_rpm`` (rotor only).
+    full_plant : Plant or None
+        The full rotor's plant, on which reduced designs are checked.
     """
 
     config: Config
     plant: Plant
-    weights: Weights
+    weights: Weights | None = None
     designs: dict[str, Evaluation] = field(default_factory=dict)
     simulations: dict[str, SimResult] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    rotor: object = None
+    reduced: object = None
+    modes: tuple = ()
+    full_plant: Plant | None = None
 
     @property
     def main(self) -> Evaluation:
@@ -66,6 +81,53 @@ class RunResult:
         return not self.failures
 
 
+def _rotor_stages(cfg: Config, until: str, timings: dict):
+    from .model.modes import campbell
+    from .model.rotor import RPM, build_rotor, rotor_plant
+    from .reduce import reduce
+
+    t0 = time.perf_counter()
+    rotor = build_rotor(cfg.rotor)
+    timings["model"] = time.perf_counter() - t0
+    modes = ()
+    if cfg.analysis is not None or until == "model":
+        t0 = time.perf_counter()
+        analysis = cfg.analysis
+        speeds = analysis.speeds_rpm if analysis else (cfg.rotor.speed_rpm,)
+        n_modes = analysis.modes if analysis else 12
+        modes = campbell(rotor, [s * RPM for s in speeds], n_modes=n_modes)
+        timings["modes"] = time.perf_counter() - t0
+    reduced = None
+    if cfg.reduce is not None and until != "model":
+        t0 = time.perf_counter()
+        r = cfg.reduce
+        reduced = reduce(rotor, method=r.method, masters=r.masters, modes=r.modes,
+                         order=r.order, error_up_to_hz=r.error_up_to_hz)
+        timings["reduce"] = time.perf_counter() - t0
+        plant, full = reduced.plant, reduced.full
+    else:
+        plant = full = rotor_plant(rotor)
+    return rotor, modes, reduced, plant, full
+
+
+def _rotor_initial_state(cfg: Config, plant: Plant, full: Plant, projection):
+    ini = cfg.simulate.initial if cfg.simulate else None
+    if ini is None or ini.velocity is None:
+        return initial_state(cfg, plant)
+    if projection is None:
+        raise ConfigError(cfg.source, [Problem("simulate.initial.velocity",
+                                               "a balanced model's states are not physical: "
+                                               "give simulate.initial.x instead")])
+    nq = full.M.shape[0]
+    x_full = np.zeros(full.n_states)
+    for k, name in enumerate(full.states[:nq]):
+        direction = name.rsplit(".", 1)[-1]
+        if direction in ("x", "y"):
+            x_full[nq + k] = getattr(ini.velocity, direction)
+    u0 = np.zeros(plant.n_inputs) if ini.u is None else np.array(ini.u, dtype=float)
+    return projection @ x_full, u0
+
+
 def run(cfg: Config, *, until: str = "simulate") -> RunResult:
     """Run the pipeline on a validated config up to and including a stage.
 
@@ -74,34 +136,56 @@ def run(cfg: Config, *, until: str = "simulate") -> RunResult:
     cfg : Config
         Validated config (``ambctl.config.load``).
     until : str
-        Last stage to run: ``model``, ``design`` or ``simulate``.
+        Last stage to run: ``model``, ``reduce``, ``design`` or ``simulate``.
 
     Returns
     -------
     RunResult
         Everything computed; check ``passed`` before using a design.
     """
+    from .config.checks import check_design
+    from .simulate import simulate
+
     if until not in STAGES:
         raise ValueError(f"unknown stage {until!r}; valid: {', '.join(STAGES)}")
-    timings = {}
-    t0 = time.perf_counter()
-    plant = build_plant(cfg.plant)
-    weights = resolve_weights(cfg.weights, plant)
-    timings["model"] = time.perf_counter() - t0
-    if until == "model":
-        return RunResult(cfg, plant, weights, timings=timings)
+    timings: dict[str, float] = {}
+    rotor = reduced = full = None
+    modes: tuple = ()
+    projection = None
+    if cfg.rotor is not None:
+        rotor, modes, reduced, plant, full = _rotor_stages(cfg, until, timings)
+        projection = reduced.projection if reduced is not None else np.eye(plant.n_states)
+    else:
+        t0 = time.perf_counter()
+        plant = build_plant(cfg.plant)
+        timings["model"] = time.perf_counter() - t0
+    base = dict(rotor=rotor, reduced=reduced, modes=modes, full_plant=full)
+    if until in ("model", "reduce") or cfg.controller is None:
+        return RunResult(cfg, plant, timings=timings, **base)
 
-    x0, u0 = initial_state(cfg, plant)
+    if cfg.rotor is not None:
+        problems = check_design(cfg, plant)
+        if problems:
+            raise ConfigError(cfg.source, problems)
+        x0, u0 = _rotor_initial_state(cfg, plant, full, projection)
+    else:
+        x0, u0 = initial_state(cfg, plant)
+    weights = resolve_weights(cfg.weights, plant)
     t0 = time.perf_counter()
-    designs = {kind: evaluate(design(plant, weights, kind=kind), weights, x0, u0)
-               for kind in cfg.kinds}
+    designs = {}
+    for kind in cfg.kinds:
+        ev = evaluate(design(plant, weights, kind=kind), weights, x0, u0)
+        if cfg.rotor is not None and projection is not None:
+            ev = Evaluation(ev.controller, ev.cost,
+                            ev.checks + (full_model_check(ev.controller, full, projection),))
+        designs[kind] = ev
     timings["design"] = time.perf_counter() - t0
     if until == "design" or cfg.simulate is None:
-        return RunResult(cfg, plant, weights, designs, timings=timings)
+        return RunResult(cfg, plant, weights, designs, timings=timings, **base)
 
     t0 = time.perf_counter()
     sims = {kind: simulate(ev, weights, x0=x0, u0=u0, t_end=cfg.simulate.t_end,
                            dt=cfg.simulate.dt)
             for kind, ev in designs.items() if ev.cost is not None}
     timings["simulate"] = time.perf_counter() - t0
-    return RunResult(cfg, plant, weights, designs, sims, timings)
+    return RunResult(cfg, plant, weights, designs, sims, timings, **base)

@@ -221,7 +221,15 @@ def check_design(cfg: Config, plant) -> list[Problem]:
 def _check_simulate(sim: SimulateSection, plant) -> list[Problem]:
     problems = []
     ini = sim.initial
-    if plant.M is not None:
+    if ini.velocity is not None:
+        if plant.state_positions is None:
+            problems.append(Problem("simulate.initial.velocity", "a uniform velocity needs "
+                                                                 "a rotor model"))
+        given = [k for k in ("q", "qdot", "x") if getattr(ini, k) is not None]
+        if given:
+            problems.append(Problem(f"simulate.initial.{given[0]}", "give either velocity "
+                                                                    "or the state, not both"))
+    elif plant.M is not None:
         d = plant.M.shape[0]
         if ini.x is not None:
             problems.append(Problem("simulate.initial.x", "a second-order plant takes q and "
@@ -324,7 +332,7 @@ def check_rotor(cfg: Config) -> list[Problem]:
                                     f"({nodes[n]:g} m, also rotor.supports[{seen[n]}])"))
         seen[n] = i
     rigid = {node_of[("supports", i)] for i, s in enumerate(rotor.supports)
-             if s.type == "rigid" and ("supports", i) in node_of}
+             if s.type != "spring" and ("supports", i) in node_of}
     for group in ("bearings", "actuators", "sensors"):
         for i, _ in enumerate(getattr(rotor, group)):
             n = node_of.get((group, i))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
-from .fields import ControllerType, Matrix, Names, Seconds, Vector, WeightSpec
+from .fields import ControllerType, Matrix, Names, Number, Seconds, Vector, WeightSpec
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -57,9 +57,18 @@ class ControllerSection(_Section):
         (), description="also design these, evaluated on the same cost")
 
 
-class InitialState(_Section):
-    """Initial state: q and qdot for a second-order plant, x for a state-space one."""
+class Velocity(_Section):
+    x: Number = 0.0
+    y: Number = 0.0
 
+
+class InitialState(_Section):
+    """Initial state: q and qdot for a second-order plant, x for a state-space one; for a
+    rotor also ``velocity``, one velocity [m/s] for every translational DOF of the full
+    model (a dropped rotor), projected onto the reduced model's states."""
+
+    velocity: Velocity | None = Field(None, description="uniform initial velocity of the "
+                                                        "rotor [m/s], per direction")
     q: Vector | None = Field(None, description="initial displacements [m]")
     qdot: Vector | None = Field(None, description="initial velocities [m/s]")
     x: Vector | None = Field(None, description="initial state (state-space plant)")
@@ -155,10 +164,11 @@ class LumpedMass(_Section):
 
 
 class Support(_Section):
-    """rigid: the displacements at the node are held at zero; spring: k and c."""
+    """rigid: the displacements at the node are held at zero (tilts free); clamped:
+    displacements and tilts held; spring: stiffness k and damping c on the displacements."""
 
     at: Position
-    type: choice("rigid", "spring") = "rigid"
+    type: choice("rigid", "clamped", "spring") = "rigid"
     k: non_negative("N/m") | None = Field(None, description="stiffness [N/m] (spring)")
     c: non_negative("N s/m") = Field(0.0, description="damping [N s/m] (spring)")
 
@@ -166,8 +176,8 @@ class Support(_Section):
     def _spring(self):
         if self.type == "spring" and self.k is None:
             raise ValueError("a spring support needs k [N/m]")
-        if self.type == "rigid" and (self.k is not None or self.c):
-            raise ValueError("a rigid support takes no k or c (use type: spring)")
+        if self.type != "spring" and (self.k is not None or self.c):
+            raise ValueError(f"a {self.type} support takes no k or c (use type: spring)")
         return self
 
 

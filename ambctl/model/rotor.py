@@ -238,6 +238,9 @@ def build_rotor(rotor) -> RotorModel:
     fixed = []
     for s in rotor.supports:
         n = _node_index(nodes, s.at)
+        if s.type == "clamped":
+            fixed.extend(dof(n, d) for d in dirs)
+            continue
         for d in ("x", "y"):
             if d not in dirs:
                 continue

@@ -1,0 +1,199 @@
+"""Natural frequencies, damping ratios and whirl of a rotor model at given speeds.
+
+The eigenvalues λ of M q'' + (C + ΩG) q' + K q = 0 come from the first-order pencil
+
+    [[0, I], [-K, -(C + ΩG)]] z = λ [[I, 0], [0, M]] z,   z = [q; q'],
+
+dense (LAPACK) for small models and by sparse shift-invert Arnoldi (ARPACK, shift just
+left of the origin, so rigid-body and unstable real roots are found too) for large ones.
+One root of each complex-conjugate pair is kept (Im λ > 0); real roots are kept each.
+
+Whirl of a mode from its shape at the nodes, X and Y the complex x and y amplitudes:
+h = -2 Σ Im(conj(X) Y) / Σ (|X|² + |Y|²) is +1 for a circular orbit turning with the
+spin (forward), -1 against it (backward); |h| < ``PLANAR_WHIRL`` is ``planar`` (at
+standstill the whirl directions of an axisymmetric rotor are not defined), a real root
+is ``real``, and a planar model's modes are ``planar``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..types import _freeze
+from .rotor import RotorModel
+
+#: models with more DOFs than this use the sparse eigen solver
+DENSE_MAX_DOFS = 400
+#: |h| below this is reported as planar whirl
+PLANAR_WHIRL = 0.05
+_SHIFT = -1.0  # [rad/s], just left of the origin
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One mode of a rotor at a speed.
+
+    Parameters
+    ----------
+    eigenvalue : complex
+        λ [rad/s].
+    frequency_hz : float
+        Damped natural frequency Im(λ)/2π [Hz] (0 for a real root).
+    natural_frequency_hz : float
+        |λ|/2π [Hz].
+    damping_ratio : float
+        -Re(λ)/|λ| [-] (negative: unstable).
+    whirl : str
+        ``forward``, ``backward``, ``planar`` or ``real``.
+    whirl_index : float
+        h in [-1, 1] (see the module docstring).
+    shape : (ndof,) ndarray of complex
+        Mode shape on the model's DOFs, largest entry 1.
+    """
+
+    eigenvalue: complex
+    frequency_hz: float
+    natural_frequency_hz: float
+    damping_ratio: float
+    whirl: str
+    whirl_index: float
+    shape: np.ndarray
+
+    def __post_init__(self):
+        _freeze(self)
+
+
+@dataclass(frozen=True)
+class ModeSet:
+    """The lowest modes of a rotor at one speed, sorted by natural frequency."""
+
+    speed: float
+    modes: tuple[Mode, ...]
+
+    @property
+    def unstable_real_eigenvalues(self) -> list[float]:
+        """Real eigenvalues > 0 [1/s]: non-oscillating unstable roots."""
+        return [m.eigenvalue.real for m in self.modes
+                if m.whirl == "real" and m.eigenvalue.real > 0]
+
+
+def _pencil(model: RotorModel, speed: float):
+    n = model.n_dofs
+    D = model.C + speed * model.G
+    I = sp.identity(n, format="csr")
+    A = sp.bmat([[None, I], [-model.K, -D]], format="csc")
+    B = sp.bmat([[I, None], [None, model.M]], format="csc")
+    return A, B
+
+
+def eigen(model: RotorModel, speed: float, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues [rad/s] and eigenvectors (columns, on [q; q']) nearest the origin.
+
+    Parameters
+    ----------
+    model : RotorModel
+        The FE model.
+    speed : float
+        Spin speed [rad/s].
+    n_modes : int
+        How many modes are wanted (more roots are computed, to keep whole pairs).
+
+    Returns
+    -------
+    tuple of ndarray
+        Eigenvalues and eigenvectors.
+    """
+    A, B = _pencil(model, speed)
+    size = A.shape[0]
+    k = min(2 * n_modes + 6, size - 2)
+    if model.n_dofs <= DENSE_MAX_DOFS or k < 1:
+        lam, vec = sla.eig(A.toarray(), B.toarray())
+        ok = np.isfinite(lam)
+        return lam[ok], vec[:, ok]
+    lam, vec = spla.eigs(A, k=k, M=B, sigma=_SHIFT, which="LM")
+    return lam, vec
+
+
+def modes(model: RotorModel, speed: float | None = None, *, n_modes: int = 12) -> ModeSet:
+    """The lowest modes of a rotor at a speed.
+
+    Parameters
+    ----------
+    model : RotorModel
+        The FE model.
+    speed : float, optional
+        Spin speed [rad/s]; the model's design speed when omitted.
+    n_modes : int
+        Number of modes (a conjugate pair counts once; each real root counts once).
+
+    Returns
+    -------
+    ModeSet
+        Modes sorted by |λ|.
+    """
+    W = model.speed if speed is None else speed
+    lam, vec = eigen(model, W, n_modes)
+    scale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
+    tol = 1e-9 * scale
+    keep = np.nonzero(lam.imag > tol)[0].tolist() + np.nonzero(np.abs(lam.imag) <= tol)[0].tolist()
+    keep.sort(key=lambda i: (abs(lam[i]), -lam[i].real))
+    out = []
+    ndof = model.n_dofs
+    for i in keep[:n_modes]:
+        z = lam[i]
+        q = vec[:ndof, i]
+        q = q / q[np.argmax(np.abs(q))]
+        real = abs(z.imag) <= tol
+        h = 0.0 if real or model.planar else _whirl_index(model, q)
+        if real:
+            whirl = "real"
+        elif model.planar or abs(h) < PLANAR_WHIRL:
+            whirl = "planar"
+        else:
+            whirl = "forward" if h > 0 else "backward"
+        mag = abs(z)
+        out.append(Mode(eigenvalue=complex(z.real, 0.0 if real else z.imag),
+                        frequency_hz=0.0 if real else float(z.imag / (2 * np.pi)),
+                        natural_frequency_hz=float(mag / (2 * np.pi)),
+                        damping_ratio=float(-z.real / mag) if mag > 0 else 0.0,
+                        whirl=whirl, whirl_index=float(h), shape=q))
+    return ModeSet(speed=W, modes=tuple(out))
+
+
+def _whirl_index(model: RotorModel, q: np.ndarray) -> float:
+    names = model.dofs
+    index = {name: i for i, name in enumerate(names)}
+    num = den = 0.0
+    for node in np.unique(model.dof_nodes):
+        ix, iy = index.get(f"n{node}.x"), index.get(f"n{node}.y")
+        if ix is None or iy is None:
+            continue
+        X, Y = q[ix], q[iy]
+        num += float(np.imag(np.conj(X) * Y))
+        den += float(abs(X) ** 2 + abs(Y) ** 2)
+    return -2.0 * num / den if den > 0 else 0.0
+
+
+def campbell(model: RotorModel, speeds, *, n_modes: int = 12) -> tuple[ModeSet, ...]:
+    """Modes at each speed, for a Campbell diagram.
+
+    Parameters
+    ----------
+    model : RotorModel
+        The FE model.
+    speeds : sequence of float
+        Spin speeds [rad/s].
+    n_modes : int
+        Modes per speed.
+
+    Returns
+    -------
+    tuple of ModeSet
+        One per speed, in order.
+    """
+    return tuple(modes(model, float(w), n_modes=n_modes) for w in speeds)

@@ -1,0 +1,345 @@
+"""Reduce stage: RotorModel -> ReducedModel (Guyan, modal truncation, balanced truncation).
+
+- ``guyan``: static condensation onto master DOFs, T = [I; -K_ss⁻¹ K_sm]; exact at zero
+  frequency. The reduced states are the masters' displacements and velocities.
+- ``modal``: the lowest N undamped modes of (M, K), K with the bearings' negative
+  stiffness (as Sivrioglu et al. eqs. 31-35: the unstable rigid modes come first); the
+  retained modes' frequencies are kept exactly. States [ξ; ξ'], ξ = Ψ'M q.
+- ``balanced``: balanced truncation of the coil-to-sensor state space at the design speed
+  (SLICOT AB09MD through slycot, as python-control's ``balred``): the unstable (and
+  undamped) part is kept whole and the stable part truncated; the error of the stable
+  part is bounded by twice the sum of its discarded Hankel singular values.
+
+Every reduction reports its error: the retained natural frequencies against the full
+model's, and the peak error of the frequency response from inputs to sensors up to a
+stated frequency.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from .errors import ModelError
+from .model.plant import second_order_to_state_space
+from .model.rotor import NODE_TOLERANCE, RotorModel, rotor_plant
+from .types import Plant, _freeze
+
+METHODS = ("guyan", "modal", "balanced")
+
+
+@dataclass(frozen=True)
+class FrequencyMatch:
+    """A retained natural frequency against the nearest one of the full model."""
+
+    reduced_hz: float
+    full_hz: float
+    error_percent: float
+
+
+@dataclass(frozen=True)
+class ReducedModel:
+    """A reduced rotor model with its error against the full model.
+
+    Parameters
+    ----------
+    plant : Plant
+        The reduced plant (second-order form for guyan and modal).
+    method : str
+        ``guyan``, ``modal`` or ``balanced``.
+    full : Plant
+        The full model's plant at the same speed.
+    projection : (r, n) ndarray or None
+        x_r = projection @ x_full; None for balanced truncation (its states are not
+        functions of the full state that a sensor could measure).
+    hankel_sv : (k,) ndarray
+        Hankel singular values of the stable part, descending (balanced only).
+    n_unstable : int
+        States of the part kept whole (balanced only).
+    frequencies : tuple of FrequencyMatch
+        Retained natural frequencies against the full model's.
+    response_error : float or None
+        max over ω ≤ 2π·f_max of σ̄(G_full - G_red)(jω) / max σ̄(G_full)(jω) [-].
+    response_error_up_to_hz : float
+        f_max [Hz].
+    source : RotorModel
+        The full model.
+    """
+
+    plant: Plant
+    method: str
+    full: Plant
+    projection: np.ndarray | None
+    hankel_sv: np.ndarray
+    n_unstable: int
+    frequencies: tuple[FrequencyMatch, ...]
+    response_error: float | None
+    response_error_up_to_hz: float
+    source: RotorModel = field(repr=False)
+
+    def __post_init__(self):
+        _freeze(self)
+
+    @property
+    def kept_states(self) -> int:
+        return self.plant.n_states
+
+
+def master_dofs(model: RotorModel, masters) -> list[int]:
+    """Indices of the model DOFs named by ``reduce.masters`` entries (position, dofs).
+
+    Parameters
+    ----------
+    model : RotorModel
+        The FE model.
+    masters : sequence of ambctl.config.sections.Master
+        Each with a position ``at`` [m] and DOF directions.
+
+    Returns
+    -------
+    list of int
+        DOF indices, in the order given.
+    """
+    index = {name: i for i, name in enumerate(model.dofs)}
+    out = []
+    for k, master in enumerate(masters):
+        node = int(np.argmin(np.abs(model.nodes - master.at)))
+        if abs(model.nodes[node] - master.at) > NODE_TOLERANCE:
+            raise ModelError(f"reduce.masters[{k}].at: {master.at:g} m is not on a node")
+        dirs = [d for d in master.dofs if not (model.planar and d in ("y", "ty"))]
+        found = [index[f"n{node}.{d}"] for d in dirs if f"n{node}.{d}" in index]
+        if not found:
+            raise ModelError(f"reduce.masters[{k}]: no free DOF at {master.at:g} m (held by "
+                             f"a support, or condensed)")
+        out.extend(i for i in found if i not in out)
+    return out
+
+
+def _second_order(model_full: Plant, T: np.ndarray, states, positions, method: str,
+                  proj: np.ndarray, model: RotorModel) -> tuple[Plant, np.ndarray]:
+    M = T.T @ model_full.M @ T
+    D = T.T @ model_full.C @ T
+    K = T.T @ model_full.K @ T
+    F = T.T @ model_full.F
+    M, K = 0.5 * (M + M.T), K
+    A, B = second_order_to_state_space(M, K, F, D)
+    n = model.n_dofs
+    Cy = model_full.Cy[:, :n] @ T
+    names = tuple(states) + tuple(f"{s}_dot" for s in states)
+    plant = Plant(A=A, B=B, states=names, inputs=model_full.inputs, M=M, C=D, K=K, F=F,
+                  state_positions=np.concatenate([positions, positions]),
+                  Cy=np.hstack([Cy, np.zeros_like(Cy)]), outputs=model_full.outputs)
+    return plant, sla.block_diag(proj, proj)
+
+
+def guyan(model: RotorModel, masters: list[int], *, speed: float | None = None):
+    """Guyan (static) reduction onto master DOFs.
+
+    Parameters
+    ----------
+    model : RotorModel
+        The FE model.
+    masters : list of int
+        Master DOF indices.
+    speed : float, optional
+        Spin speed [rad/s] of the gyroscopic terms; the design speed when omitted.
+
+    Returns
+    -------
+    tuple
+        (reduced Plant, projection (2nm, 2n), full Plant).
+    """
+    full = rotor_plant(model, speed)
+    n = model.n_dofs
+    m_idx = np.asarray(masters)
+    s_idx = np.setdiff1d(np.arange(n), m_idx)
+    K = full.K
+    T = np.zeros((n, m_idx.size))
+    T[m_idx, np.arange(m_idx.size)] = 1.0
+    if s_idx.size:
+        try:
+            T[s_idx] = -np.linalg.solve(K[np.ix_(s_idx, s_idx)], K[np.ix_(s_idx, m_idx)])
+        except np.linalg.LinAlgError as exc:
+            raise ModelError("Guyan reduction: the slave stiffness is singular (a part of the "
+                             "rotor is held by no master or support)") from exc
+    S = np.zeros((m_idx.size, n))
+    S[np.arange(m_idx.size), m_idx] = 1.0
+    names = [model.dofs[i] for i in m_idx]
+    plant, proj = _second_order(full, T, names, model.dof_positions[m_idx], "guyan", S, model)
+    return plant, proj, full
+
+
+def modal(model: RotorModel, n_modes: int, *, speed: float | None = None):
+    """Modal truncation to the lowest undamped modes of (M, K).
+
+    Parameters
+    ----------
+    model : RotorModel
+        The FE model.
+    n_modes : int
+        Modes kept.
+    speed : float, optional
+        Spin speed [rad/s]; the design speed when omitted.
+
+    Returns
+    -------
+    tuple
+        (reduced Plant, projection, full Plant).
+    """
+    full = rotor_plant(model, speed)
+    if n_modes > model.n_dofs:
+        raise ModelError(f"reduce.modes: the model has only {model.n_dofs} modes")
+    w2, Psi = sla.eigh(full.K, full.M, subset_by_index=[0, n_modes - 1])
+    names = [f"mode{i + 1}" for i in range(n_modes)]
+    plant, proj = _second_order(full, Psi, names, np.full(n_modes, np.nan), "modal",
+                                Psi.T @ full.M, model)
+    return plant, proj, full
+
+
+def balanced(model: RotorModel, order: int, *, speed: float | None = None):
+    """Balanced truncation of the input-to-sensor state space, unstable part kept whole.
+
+    Parameters
+    ----------
+    model : RotorModel
+        The FE model; needs inputs and sensors.
+    order : int
+        Order of the reduced model (at least the number of unstable states).
+    speed : float, optional
+        Spin speed [rad/s]; the design speed when omitted.
+
+    Returns
+    -------
+    tuple
+        (reduced Plant, Hankel singular values of the stable part, number of unstable
+        states, full Plant).
+    """
+    from slycot import ab09md
+
+    full = rotor_plant(model, speed)
+    if not full.outputs or not full.inputs:
+        raise ModelError("balanced truncation needs bearings or actuators and sensors")
+    n, m, p = full.n_states, full.n_inputs, len(full.outputs)
+    try:
+        nr, Ar, Br, Cr, ns, hsv = ab09md("C", "B", "N", n, m, p, full.A.copy(),
+                                         full.B.copy(), full.Cy.copy(), alpha=0.0,
+                                         nr=order, tol=0.0)
+    except Exception as exc:  # slycot raises its own error types
+        raise ModelError(f"balanced truncation failed: {exc}") from exc
+    n_unstable = n - ns
+    if order < n_unstable:
+        raise ModelError(f"reduce.order: {order} is less than the {n_unstable} unstable or "
+                         f"undamped states, which are kept whole")
+    Ar, Br, Cr = Ar[:nr, :nr], Br[:nr, :m], Cr[:p, :nr]
+    plant = Plant(A=Ar, B=Br, states=tuple(f"z{i + 1}" for i in range(nr)),
+                  inputs=full.inputs, Cy=Cr, outputs=full.outputs,
+                  state_positions=np.full(nr, np.nan))
+    return plant, np.asarray(hsv[:ns]), n_unstable, full
+
+
+def _natural_frequencies(A: np.ndarray) -> np.ndarray:
+    lam = np.linalg.eigvals(A)
+    return np.sort(np.abs(lam[lam.imag >= -1e-9 * max(1.0, np.max(np.abs(lam)))])) / (2 * np.pi)
+
+
+def frequency_matches(reduced: Plant, full: Plant) -> tuple[FrequencyMatch, ...]:
+    """Each retained natural frequency |λ|/2π against the nearest of the full model.
+
+    Parameters
+    ----------
+    reduced, full : Plant
+        The reduced and the full plant.
+
+    Returns
+    -------
+    tuple of FrequencyMatch
+        In ascending order of the reduced frequencies.
+    """
+    fr, ff = _natural_frequencies(reduced.A), _natural_frequencies(full.A)
+    out = []
+    for f in fr:
+        g = ff[np.argmin(np.abs(ff - f))]
+        err = 100.0 * (f - g) / g if g > 0 else (0.0 if f == 0 else float("inf"))
+        out.append(FrequencyMatch(float(f), float(g), float(err)))
+    return tuple(out)
+
+
+def response_error(reduced: Plant, full: Plant, f_max: float, n: int = 400) -> float | None:
+    """Peak relative error of the input-to-sensor frequency response up to f_max.
+
+    Parameters
+    ----------
+    reduced, full : Plant
+        Plants with the same inputs and sensor outputs.
+    f_max : float
+        Highest frequency [Hz].
+    n : int
+        Points of the logarithmic grid, from f_max/1e4 to f_max, plus the retained and
+        full natural frequencies in range (where the peaks are).
+
+    Returns
+    -------
+    float or None
+        max σ̄(G_full - G_red) / max σ̄(G_full) over the grid; None without sensors.
+    """
+    if full.Cy is None or reduced.Cy is None or not full.outputs:
+        return None
+    f = np.concatenate([np.logspace(np.log10(f_max) - 4, np.log10(f_max), n),
+                        _natural_frequencies(full.A), _natural_frequencies(reduced.A)])
+    f = np.unique(f[(f > 0) & (f <= f_max)])
+    w = 2 * np.pi * f
+
+    def resp(p: Plant) -> np.ndarray:
+        I = np.eye(p.n_states)
+        return np.array([p.Cy @ np.linalg.solve(1j * wk * I - p.A, p.B) for wk in w])
+
+    Gf, Gr = resp(full), resp(reduced)
+    num = max(np.linalg.norm(a - b, 2) for a, b in zip(Gf, Gr))
+    den = max(np.linalg.norm(a, 2) for a in Gf)
+    return float(num / den) if den > 0 else None
+
+
+def reduce(model: RotorModel, *, method: str, masters=(), modes: int | None = None,
+           order: int | None = None, error_up_to_hz: float | None = None,
+           speed: float | None = None) -> ReducedModel:
+    """Reduce a rotor model and measure the reduction's error.
+
+    Parameters
+    ----------
+    model : RotorModel
+        The full FE model.
+    method : str
+        ``guyan``, ``modal`` or ``balanced``.
+    masters : sequence of Master
+        Master DOFs (guyan).
+    modes : int, optional
+        Modes kept (modal).
+    order : int, optional
+        Reduced order (balanced).
+    error_up_to_hz : float, optional
+        f_max of the response error [Hz]; 1.5 × the highest retained natural frequency
+        when omitted.
+    speed : float, optional
+        Spin speed [rad/s]; the design speed when omitted.
+
+    Returns
+    -------
+    ReducedModel
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown reduction {method!r}; valid: {', '.join(METHODS)}")
+    hsv, n_unstable, proj = np.zeros(0), 0, None
+    if method == "guyan":
+        plant, proj, full = guyan(model, master_dofs(model, masters), speed=speed)
+    elif method == "modal":
+        plant, proj, full = modal(model, modes, speed=speed)
+    else:
+        plant, hsv, n_unstable, full = balanced(model, order, speed=speed)
+    matches = frequency_matches(plant, full)
+    f_max = error_up_to_hz or 1.5 * max((m.reduced_hz for m in matches), default=1.0)
+    return ReducedModel(plant=plant, method=method, full=full, projection=proj,
+                        hankel_sv=hsv, n_unstable=n_unstable, frequencies=matches,
+                        response_error=response_error(plant, full, f_max),
+                        response_error_up_to_hz=float(f_max), source=model)

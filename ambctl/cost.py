@@ -20,12 +20,14 @@ from __future__ import annotations
 
 import control as ct
 import numpy as np
+import scipy.linalg as sla
 
 from .design.weights import augmented_weight
 from .types import Check, Controller, Cost, Evaluation, Weights
 
-#: relative Riccati residual above which a design is reported as failed
-RICCATI_TOLERANCE = 1e-8
+#: relative Riccati residual above which a design is reported as failed (a wrong gain
+#: leaves O(1); ill-conditioned rotor models reach about 1e-8 here)
+RICCATI_TOLERANCE = 1e-6
 
 
 def cost_weight(controller: Controller, weights: Weights) -> np.ndarray:
@@ -51,6 +53,31 @@ def cost_weight(controller: Controller, weights: Weights) -> np.ndarray:
     return 0.5 * (W + W.T)
 
 
+def observability_lyap(A: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """X solving A'X + X A + W = 0 (python-control/slycot), on the balanced A.
+
+    Parameters
+    ----------
+    A : (n, n) ndarray
+        A stable state matrix [1/s].
+    W : (n, n) ndarray
+        Symmetric weight.
+
+    Returns
+    -------
+    (n, n) ndarray
+        Symmetric X. The equation is solved for D⁻¹AD, D from
+        ``scipy.linalg.matrix_balance`` (a rotor's states differ in scale by the square of
+        its highest frequency), then X = D⁻¹ X~ D⁻¹ exactly.
+    """
+    _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
+    As = A / d[:, None] * d[None, :]
+    Ws = W * d[:, None] * d[None, :]
+    Xs = np.asarray(ct.lyap(As.T, 0.5 * (Ws + Ws.T)))
+    X = Xs / d[:, None] / d[None, :]
+    return 0.5 * (X + X.T)
+
+
 def quadratic_cost(controller: Controller, weights: Weights, x0, u0=None) -> Cost:
     """Exact eq.-(7) cost of a controller from plant state x0 (and force u0).
 
@@ -74,8 +101,7 @@ def quadratic_cost(controller: Controller, weights: Weights, x0, u0=None) -> Cos
     m = cl.to_rate.shape[0]
     u0 = np.zeros(m) if u0 is None else np.asarray(u0, dtype=float)
     z0 = cl.initial_state(np.asarray(x0, dtype=float), u0)
-    X = np.asarray(ct.lyap(cl.A.T, cost_weight(controller, weights)))
-    X = 0.5 * (X + X.T)
+    X = observability_lyap(cl.A, cost_weight(controller, weights))
     return Cost(J=float(0.5 * z0 @ X @ z0), lyapunov=X, initial_state=z0)
 
 

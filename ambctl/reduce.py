@@ -266,7 +266,45 @@ def frequency_matches(reduced: Plant, full: Plant) -> tuple[FrequencyMatch, ...]
     return tuple(out)
 
 
-def response_error(reduced: Plant, full: Plant, f_max: float, n: int = 400) -> float | None:
+def frequency_grid(reduced: Plant, full: Plant, f_max: float, n: int = 400) -> np.ndarray:
+    """Frequencies [Hz] for response comparisons: a log grid from f_max/1e4 to f_max,
+    plus both models' natural frequencies in range (where the peaks are)."""
+    f = np.concatenate([np.logspace(np.log10(f_max) - 4, np.log10(f_max), n),
+                        _natural_frequencies(full.A), _natural_frequencies(reduced.A)])
+    return np.unique(f[(f > 0) & (f <= f_max)])
+
+
+def frequency_response(plant: Plant, f: np.ndarray) -> np.ndarray:
+    """Input-to-sensor frequency response (python-control), shape (len(f), p, m).
+
+    The state space is diagonally balanced first (``scipy.linalg.matrix_balance``):
+    unbalanced, python-control's evaluation of a stiff rotor model was found wrong by up
+    to 50 % at a resonance of the Houlston example-2 model (1e-9 after balancing, against
+    a direct solve of (jωI - A) x = B).
+
+    Parameters
+    ----------
+    plant : Plant
+        A plant with sensor outputs.
+    f : (N,) ndarray
+        Frequencies [Hz].
+
+    Returns
+    -------
+    (N, p, m) ndarray of complex
+        G(j 2π f) [V per input unit].
+    """
+    import control as ct
+
+    _, (d, _) = sla.matrix_balance(plant.A, permute=False, separate=True)
+    sys = ct.ss(plant.A / d[:, None] * d[None, :], plant.B / d[:, None],
+                plant.Cy * d[None, :], np.zeros((plant.Cy.shape[0], plant.n_inputs)))
+    resp = sys.frequency_response(2 * np.pi * f)
+    return np.moveaxis(np.asarray(resp.complex).reshape(plant.Cy.shape[0], plant.n_inputs,
+                                                        f.size), -1, 0)
+
+
+def response_error(reduced: Plant, full: Plant, f_max: float) -> float | None:
     """Peak relative error of the input-to-sensor frequency response up to f_max.
 
     Parameters
@@ -274,28 +312,17 @@ def response_error(reduced: Plant, full: Plant, f_max: float, n: int = 400) -> f
     reduced, full : Plant
         Plants with the same inputs and sensor outputs.
     f_max : float
-        Highest frequency [Hz].
-    n : int
-        Points of the logarithmic grid, from f_max/1e4 to f_max, plus the retained and
-        full natural frequencies in range (where the peaks are).
+        Highest frequency [Hz] (grid: ``frequency_grid``).
 
     Returns
     -------
     float or None
         max σ̄(G_full - G_red) / max σ̄(G_full) over the grid; None without sensors.
     """
-    if full.Cy is None or reduced.Cy is None or not full.outputs:
+    if full.Cy is None or reduced.Cy is None or not full.outputs or not full.inputs:
         return None
-    f = np.concatenate([np.logspace(np.log10(f_max) - 4, np.log10(f_max), n),
-                        _natural_frequencies(full.A), _natural_frequencies(reduced.A)])
-    f = np.unique(f[(f > 0) & (f <= f_max)])
-    w = 2 * np.pi * f
-
-    def resp(p: Plant) -> np.ndarray:
-        I = np.eye(p.n_states)
-        return np.array([p.Cy @ np.linalg.solve(1j * wk * I - p.A, p.B) for wk in w])
-
-    Gf, Gr = resp(full), resp(reduced)
+    f = frequency_grid(reduced, full, f_max)
+    Gf, Gr = frequency_response(full, f), frequency_response(reduced, f)
     num = max(np.linalg.norm(a - b, 2) for a, b in zip(Gf, Gr))
     den = max(np.linalg.norm(a, 2) for a in Gf)
     return float(num / den) if den > 0 else None

@@ -24,8 +24,8 @@ def test_shipped_config_runs_and_matches_golden(path):
     result = run(load(path), until="simulate")
     assert result.passed, result.failures
     golden = json.loads((ROOT / "tests" / "golden" / f"{path.stem}.json").read_text())
-    assert set(golden) == set(result.designs)
-    for kind, ref in golden.items():
+    assert set(golden["designs"]) == set(result.designs)
+    for kind, ref in golden["designs"].items():
         ev = result.designs[kind]
         # regression tolerance: solver rounding across BLAS builds, not physics
         np.testing.assert_allclose(ev.controller.gain, ref["gain"], rtol=1e-7, atol=1e-10)
@@ -35,3 +35,10 @@ def test_shipped_config_runs_and_matches_golden(path):
         np.testing.assert_allclose(np.abs(poles.imag), np.abs(ref["poles_im"]),
                                    rtol=1e-7, atol=1e-10)
         assert result.simulations[kind].J_sim == pytest.approx(ref["J_sim"], rel=1e-7)
+    if "modes_hz" in golden:
+        got = [[m.natural_frequency_hz for m in ms.modes] for ms in result.modes]
+        for a, b in zip(got, golden["modes_hz"]):
+            np.testing.assert_allclose(a, b, rtol=1e-7)
+    if "reduction_response_error" in golden:
+        assert result.reduced.response_error == pytest.approx(
+            golden["reduction_response_error"], rel=1e-4, abs=1e-12)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..errors import Problem
 from .sections import Config, SimulateSection
@@ -35,15 +36,27 @@ def _definiteness_problem(path: str, W: np.ndarray, *, strict: bool, unit: str |
     return None
 
 
-def _uncontrollable_modes(A, B, tol=1e-9) -> list[complex]:
-    """Eigenvalues with Re >= 0 at which rank [A - λI, B] < n (PBH test)."""
+def _uncontrollable_modes(A, B, tol=1e-8) -> list[complex]:
+    """Eigenvalues with Re >= 0 at which rank [A - λI, B] < n (PBH test).
+
+    The test runs on a diagonally balanced A (``scipy.linalg.matrix_balance``) with B
+    scaled to A's norm, so that states of very different units (displacements and
+    velocities of a stiff rotor) do not hide or fake a rank loss.
+    """
     n = A.shape[0]
+    Ab, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+    Bb = B / scale[:, None]
+    normA = max(np.linalg.norm(Ab, 2), 1e-300)
+    normB = np.linalg.norm(Bb, 2)
+    if normB == 0:
+        return [complex(z) for z in np.linalg.eigvals(A) if z.real >= 0]
+    Bb = Bb * (normA / normB)
     bad = []
-    for lam in np.linalg.eigvals(A):
+    for lam in np.linalg.eigvals(Ab):
         if lam.real < -tol * max(1.0, abs(lam)):
             continue
-        s = np.linalg.svd(np.hstack([A - lam * np.eye(n), B]), compute_uv=False)
-        if s[-1] <= tol * max(1.0, s[0]):
+        s = np.linalg.svd(np.hstack([Ab - lam * np.eye(n), Bb]), compute_uv=False)
+        if s[-1] <= tol * max(normA, abs(lam)):
             bad.append(complex(lam))
     return bad
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import control as ct
 import numpy as np
+import scipy.linalg as sla
 
 from ..errors import DesignError
 from ..types import ClosedLoop, Controller, Plant, Weights
@@ -47,17 +48,29 @@ def augment(plant: Plant) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _solve(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, float]:
-    """Gain, stabilising Riccati solution and relative residual (python-control/slycot)."""
+    """Gain, stabilising Riccati solution and relative residual (python-control/slycot).
+
+    The Riccati equation is solved for the diagonally balanced state x = D x~
+    (``scipy.linalg.matrix_balance``): a rotor's displacement and velocity states differ
+    by the square of its highest natural frequency, and without the scaling SLICOT's
+    Schur ordering of the Hamiltonian can fail. P = D⁻¹ P~ D⁻¹ and G = G~ D⁻¹ are exact
+    back-transformations; the residual is checked on the original equation.
+    """
+    _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
+    As, Bs, Qs = A / d[:, None] * d[None, :], B / d[:, None], Q * d[:, None] * d[None, :]
     try:
-        G, P, _ = ct.lqr(A, B, Q, R)
+        Gs, Ps, _ = ct.lqr(As, Bs, 0.5 * (Qs + Qs.T), R)
     except (ValueError, np.linalg.LinAlgError, ArithmeticError) as exc:
         raise DesignError(f"the Riccati equation has no stabilising solution: {exc}") from exc
-    G, P = np.asarray(G), np.asarray(P)
+    G = np.asarray(Gs) / d[None, :]
+    P = np.asarray(Ps) / d[:, None] / d[None, :]
+    P = 0.5 * (P + P.T)
     if not (np.all(np.isfinite(G)) and np.all(np.isfinite(P))):
         raise DesignError("the Riccati solver returned a non-finite solution")
     AtP = A.T @ P
     residual = AtP + AtP.T - P @ B @ np.linalg.solve(R, B.T @ P) + Q
-    scale = np.linalg.norm(Q) + 2 * np.linalg.norm(AtP)
+    scale = np.linalg.norm(Q) + 2 * np.linalg.norm(AtP) + np.linalg.norm(
+        P @ B @ np.linalg.solve(R, B.T @ P))
     return G, P, float(np.linalg.norm(residual) / scale)
 
 

@@ -19,13 +19,18 @@ def golden(config_path: Path) -> dict:
 
     result = run(load(config_path), until="simulate")
     out = {}
+    if result.modes:
+        out["modes_hz"] = [[m.natural_frequency_hz for m in ms.modes] for ms in result.modes]
+    if result.reduced is not None:
+        out["reduction_response_error"] = result.reduced.response_error
+    out["designs"] = {}
     for kind, ev in result.designs.items():
         poles = ev.controller.closed_loop.poles
-        out[kind] = {"gain": ev.controller.gain.tolist(),
+        out["designs"][kind] = {"gain": ev.controller.gain.tolist(),
                      "J": None if ev.cost is None else ev.cost.J,
                      "poles_re": poles.real.tolist(), "poles_im": poles.imag.tolist()}
         if kind in result.simulations:
-            out[kind]["J_sim"] = result.simulations[kind].J_sim
+            out["designs"][kind]["J_sim"] = result.simulations[kind].J_sim
     return out
 
 

@@ -68,10 +68,18 @@ def _run_stage(config: Path, out: Path | None, overrides, as_json: bool, debug: 
     from .errors import AmbctlError, ConfigError, Problem
 
     cfg = _load(config, overrides, debug)
+    missing = []
+    if until in ("design", "simulate") and cfg.controller is None:
+        missing.append(Problem("controller", f"required by 'ambctl {until}' (type, and "
+                                             f"weights), but missing"))
     if until == "simulate" and cfg.simulate is None:
-        _fail(ConfigError(str(config), [Problem("simulate", "required by 'ambctl simulate' "
-                                                "(initial, t_end [s], dt [s]), but missing")]),
-              debug)
+        missing.append(Problem("simulate", "required by 'ambctl simulate' (initial, "
+                                           "t_end [s], dt [s]), but missing"))
+    if until == "reduce" and cfg.rotor is None:
+        missing.append(Problem("rotor", "required by 'ambctl model' (a rotor to analyse), "
+                                        "but missing"))
+    if missing:
+        _fail(ConfigError(str(config), missing), debug)
     from . import report
     from .pipeline import run
 
@@ -83,8 +91,13 @@ def _run_stage(config: Path, out: Path | None, overrides, as_json: bool, debug: 
     except AmbctlError as exc:
         _fail(exc, debug)
     summary = {"status": "ok" if result.passed else "failed", "failures": result.failures,
-               "out": str(target), "files": [p.name for p in written],
-               "design": report.design_summary(result, source=str(config))}
+               "out": str(target), "files": [p.name for p in written]}
+    if result.modes:
+        summary["modes"] = report.modes_summary(result)
+    if result.reduced is not None:
+        summary["reduction"] = report.reduction_summary(result)
+    if result.designs:
+        summary["design"] = report.design_summary(result, source=str(config))
     if result.simulations:
         summary["costs"] = report.costs_summary(result)
     if as_json:
@@ -107,6 +120,14 @@ def validate(config: ConfigArg, set_: SetOpt = None, as_json: JsonOpt = False,
                                "controllers": list(cfg.kinds)}))
     else:
         typer.echo(f"{config}: ok ({', '.join(cfg.kinds)})")
+
+
+@app.command()
+def model(config: ConfigArg, out: OutOpt = None, set_: SetOpt = None,
+          as_json: JsonOpt = False, debug: DebugOpt = False) -> None:
+    """Build the rotor model: modes at each analysis speed (modes.json, Campbell diagram,
+    mode shapes) and the reduction with its error (reduction.json, reduction.png)."""
+    _run_stage(config, out, set_, as_json, debug, until="reduce")
 
 
 @app.command()

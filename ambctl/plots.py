@@ -80,3 +80,95 @@ def response_plots(result: RunResult) -> dict[str, bytes]:
     if len(result.simulations) > 1:
         files["compare.png"] = _png(comparison_figure(result))
     return files
+
+
+_WHIRL_STYLE = {"forward": ("^", "C3"), "backward": ("v", "C0"), "planar": ("o", "C7"),
+                "real": ("x", "k")}
+
+
+def campbell_figure(result: RunResult):
+    """Campbell diagram: damped natural frequencies against speed, whirl marked, 1x line."""
+    fig, ax = plt.subplots(figsize=(7, 5))
+    rpm = [ms.speed * 60 / (2 * 3.141592653589793) for ms in result.modes]
+    seen = set()
+    for speed, ms in zip(rpm, result.modes):
+        for m in ms.modes:
+            if m.whirl == "real":
+                continue
+            marker, color = _WHIRL_STYLE[m.whirl]
+            ax.plot(speed, m.frequency_hz, marker, color=color,
+                    label=m.whirl if m.whirl not in seen else None)
+            seen.add(m.whirl)
+    n = min(len(ms.modes) for ms in result.modes) if result.modes else 0
+    for k in range(n):
+        ys = [ms.modes[k].frequency_hz for ms in result.modes]
+        if all(ms.modes[k].whirl != "real" for ms in result.modes):
+            ax.plot(rpm, ys, "-", color="0.8", lw=0.8, zorder=0)
+    if rpm and max(rpm) > 0:
+        ax.plot([0, max(rpm)], [0, max(rpm) / 60], "k--", lw=1, label="1x (synchronous)")
+    ax.set_xlabel("speed [rpm]")
+    ax.set_ylabel("damped natural frequency [Hz]")
+    ax.set_title("Campbell diagram")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    return fig
+
+
+def mode_shapes_figure(result: RunResult, *, count: int = 6):
+    """Lowest mode shapes at the first analysis speed: displacement along the shaft."""
+    rotor, ms = result.rotor, result.modes[0]
+    shown = list(ms.modes[:count])
+    fig, axes = plt.subplots(len(shown), 1, figsize=(7, 1.6 * len(shown) + 0.6),
+                             sharex=True, squeeze=False)
+    disp = [i for i, name in enumerate(rotor.dofs) if name.endswith((".x", ".y"))]
+    for ax, m in zip(axes[:, 0], shown):
+        scale = max(float(abs(m.shape[disp]).max()), 1e-300)
+        for d, style in (("x", "-"), ("y", "--")):
+            idx = [i for i, name in enumerate(rotor.dofs) if name.endswith(f".{d}")]
+            if not idx:
+                continue
+            z = rotor.dof_positions[idx]
+            ax.plot(z, m.shape[idx].real / scale, style, marker=".", label=d)
+        ax.axhline(0, color="0.7", lw=0.5)
+        ax.set_ylabel("shape")
+        ax.set_title(f"{m.natural_frequency_hz:.4g} Hz, ζ = {m.damping_ratio:.3g}, {m.whirl}",
+                     fontsize="small")
+        ax.legend(fontsize="x-small", loc="upper right")
+    axes[-1, 0].set_xlabel("position along the shaft [m]")
+    fig.tight_layout()
+    return fig
+
+
+def reduction_figure(result: RunResult):
+    """Largest singular value of the input-to-sensor response, full against reduced."""
+    from .reduce import frequency_grid, frequency_response
+
+    red = result.reduced
+    f = frequency_grid(red.plant, red.full, red.response_error_up_to_hz)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for plant, label, style in ((red.full, f"full ({red.full.n_states} states)", "-"),
+                                (red.plant, f"{red.method} ({red.kept_states} states)", "--")):
+        G = frequency_response(plant, f)
+        import numpy as np
+        ax.loglog(f, [np.linalg.norm(g, 2) for g in G], style, label=label)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("σ_max(G) [output / input unit]")
+    err = red.response_error
+    ax.set_title(f"reduction error up to {red.response_error_up_to_hz:g} Hz: "
+                 + (f"{100 * err:.3g} %" if err is not None else "n/a"))
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    return fig
+
+
+def model_plots(result: RunResult) -> dict[str, bytes]:
+    """PNG files of the model stage: Campbell diagram, mode shapes, reduction."""
+    files = {}
+    if result.modes:
+        files["campbell.png"] = _png(campbell_figure(result))
+        files["mode_shapes.png"] = _png(mode_shapes_figure(result))
+    if result.reduced is not None and result.reduced.response_error is not None:
+        files["reduction.png"] = _png(reduction_figure(result))
+    return files

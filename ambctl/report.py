@@ -71,6 +71,15 @@ def design_summary(result: RunResult, *, source: str | None = None) -> dict:
     out.update(evaluation_summary(result.main))
     out["compare"] = {k: evaluation_summary(ev) for k, ev in result.designs.items()
                       if k != result.config.controller.type}
+    if result.rotor is not None:
+        out["full_model"] = {
+            "checked": result.reduced is None or result.reduced.projection is not None,
+            "states": result.full_plant.n_states,
+            "note": "each design's check full_model_stable closes the loop on the full "
+                    "(unreduced) model" if result.reduced is None or
+                    result.reduced.projection is not None else
+                    "balanced-truncation states are not measurable on the full model: "
+                    "state feedback on them cannot be checked there"}
     out["timings_s"] = dict(result.timings)
     return out
 
@@ -131,6 +140,56 @@ def gain_files(result: RunResult) -> dict[str, bytes]:
     return {"gains.npz": npz.getvalue(), "gains.mat": mat.getvalue()}
 
 
+def modes_summary(result: RunResult) -> dict:
+    """The content of ``modes.json``: the model and its modes at each analysis speed."""
+    rotor = result.rotor
+    speeds = []
+    for ms in result.modes:
+        speeds.append({
+            "speed_rpm": ms.speed * 60 / (2 * np.pi),
+            "modes": [{"frequency_hz": m.frequency_hz,
+                       "natural_frequency_hz": m.natural_frequency_hz,
+                       "damping_ratio": m.damping_ratio, "whirl": m.whirl,
+                       "whirl_index": m.whirl_index,
+                       "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag]}
+                      for m in ms.modes],
+            "unstable_real_eigenvalues": ms.unstable_real_eigenvalues})
+    return {
+        "model": {"n_dofs": rotor.n_dofs, "n_nodes": int(rotor.nodes.size),
+                  "nodes_m": rotor.nodes.tolist(), "planar": rotor.planar,
+                  "inputs": list(rotor.inputs), "outputs": list(rotor.outputs),
+                  "condensed_massless_dofs": len(rotor.condensed),
+                  "bearings": {k: {"k_i": v[0], "k_s": v[1]}
+                               for k, v in rotor.bearing_coefficients.items()},
+                  "mass_kg": _rigid_mass(rotor)},
+        "whirl_convention": "forward: the orbit turns with the spin (counter-clockwise seen "
+                            "from +z for positive speed); real: a non-oscillating root",
+        "speeds": speeds}
+
+
+def _rigid_mass(rotor) -> float:
+    """Total mass [kg]: the x-direction mass of a unit rigid translation."""
+    r = np.array([1.0 if d.endswith(".x") else 0.0 for d in rotor.dofs])
+    return float(r @ (rotor.M @ r))
+
+
+def reduction_summary(result: RunResult) -> dict:
+    """The content of ``reduction.json``: what was kept and the reduction's error."""
+    red = result.reduced
+    return {"method": red.method, "kept_states": red.kept_states,
+            "full_states": red.full.n_states,
+            "states": list(red.plant.states),
+            "frequencies": [{"reduced_hz": f.reduced_hz, "full_hz": f.full_hz,
+                             "error_percent": f.error_percent} for f in red.frequencies],
+            "response_error": red.response_error,
+            "response_error_definition": "max over f <= f_max of sigma_max(G_full - G_red) / "
+                                         "max sigma_max(G_full), inputs to sensors",
+            "response_error_up_to_hz": red.response_error_up_to_hz,
+            "hankel_singular_values": red.hankel_sv.tolist(),
+            "unstable_states_kept": red.n_unstable,
+            "full_model_check_possible": red.projection is not None}
+
+
 def _json(data) -> bytes:
     return (json.dumps(data, indent=2, allow_nan=True) + "\n").encode()
 
@@ -142,7 +201,17 @@ def output_files(result: RunResult, *, source: str | None = None,
     A run that failed a check gets its summaries (with ``status: failed`` and the
     reasons) but no gain files and no plots, so nothing usable is mistaken for a success.
     """
-    files = {"design.json": _json(design_summary(result, source=source))}
+    files = {}
+    if result.modes:
+        files["modes.json"] = _json(modes_summary(result))
+    if result.reduced is not None:
+        files["reduction.json"] = _json(reduction_summary(result))
+    if plots and (result.modes or result.reduced is not None):
+        from .plots import model_plots
+        files.update(model_plots(result))
+    if not result.designs:
+        return files
+    files["design.json"] = _json(design_summary(result, source=source))
     if result.simulations:
         files["costs.json"] = _json(costs_summary(result))
     if not result.passed:
@@ -181,8 +250,28 @@ def write_files(out_dir: str | Path, files: dict[str, bytes]) -> list[Path]:
 
 
 def text_summary(result: RunResult) -> str:
-    """A short table of the designs for the terminal."""
-    lines = [f"{'controller':<10} {'stable':<7} {'max Re(pole) [1/s]':>19} {'J (eq. 7)':>13}"
+    """A short account for the terminal: modes, reduction and a table of the designs."""
+    lines = []
+    if result.modes:
+        ms = result.modes[0]
+        unstable = ms.unstable_real_eigenvalues
+        lines.append(f"model: {result.rotor.n_dofs} DOF; at {ms.speed * 60 / (2 * np.pi):g} rpm"
+                     f" the lowest modes are "
+                     + ", ".join(f"{m.natural_frequency_hz:.4g} Hz ({m.whirl})"
+                                 for m in ms.modes[:6])
+                     + (f"; unstable real roots {', '.join(f'{x:.4g}' for x in unstable)} 1/s"
+                        if unstable else ""))
+    if result.reduced is not None:
+        red = result.reduced
+        worst = max((abs(f.error_percent) for f in red.frequencies), default=0.0)
+        err = red.response_error
+        lines.append(f"reduce: {red.method}, {red.full.n_states} -> {red.kept_states} states; "
+                     f"retained frequencies within {worst:.3g} %; response error "
+                     + (f"{100 * err:.3g} % up to {red.response_error_up_to_hz:g} Hz"
+                        if err is not None else "n/a (no sensors or inputs)"))
+    if not result.designs:
+        return "\n".join(lines)
+    lines += [f"{'controller':<10} {'stable':<7} {'max Re(pole) [1/s]':>19} {'J (eq. 7)':>13}"
              f" {'J_sim':>13} {'horizon needed [s]':>19}"]
     for kind, ev in result.designs.items():
         poles = ev.controller.closed_loop.poles

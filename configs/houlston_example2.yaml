@@ -55,4 +55,4 @@ controller:
 simulate:
   initial: {velocity: {y: 10.0}}
   t_end: 1.0
-  dt: 2.0e-5
+  dt: 1.0e-4             # J_sim + tail within 3e-5 of J (the quadrature check)

@@ -10,9 +10,10 @@ One root of each complex-conjugate pair is kept (Im λ > 0); real roots are kept
 
 Whirl of a mode from its shape at the nodes, X and Y the complex x and y amplitudes:
 h = -2 Σ Im(conj(X) Y) / Σ (|X|² + |Y|²) is +1 for a circular orbit turning with the
-spin (forward), -1 against it (backward); |h| < ``PLANAR_WHIRL`` is ``planar`` (at
-standstill the whirl directions of an axisymmetric rotor are not defined), a real root
-is ``real``, and a planar model's modes are ``planar``.
+spin (forward), -1 against it (backward); |h| < ``PLANAR_WHIRL`` is ``planar``; at
+standstill every oscillating mode is ``planar`` (there is no spin to whirl with, and the
+x-y pairs of an axisymmetric rotor are degenerate); a real root is ``real``, and a
+planar model's modes are ``planar``.
 """
 
 from __future__ import annotations
@@ -152,7 +153,7 @@ def modes(model: RotorModel, speed: float | None = None, *, n_modes: int = 12) -
         h = 0.0 if real or model.planar else _whirl_index(model, q)
         if real:
             whirl = "real"
-        elif model.planar or abs(h) < PLANAR_WHIRL:
+        elif model.planar or W == 0 or abs(h) < PLANAR_WHIRL:
             whirl = "planar"
         else:
             whirl = "forward" if h > 0 else "backward"

@@ -63,7 +63,7 @@ class RotorModel:
     Cy : (p, ndof) ndarray
         Sensor output per displacement [V/m].
     inputs, outputs : tuple of str
-        Input and output names (``A.x``, ``A.y``; planar: ``A``).
+        Input and output names (``A_x``, ``A_y``; planar: ``A``).
     speed : float
         Design speed [rad/s].
     planar : bool
@@ -256,7 +256,7 @@ def build_rotor(rotor) -> RotorModel:
     axes = ("x",) if rotor.planar else ("x", "y")
 
     def label(name, d):
-        return name if rotor.planar else f"{name}.{d}"
+        return name if rotor.planar else f"{name}_{d}"
 
     for brg in rotor.bearings:
         k_i, k_s = bearing_coefficients(brg)
@@ -398,5 +398,7 @@ def state_space(model: RotorModel, speed: float | None = None):
     import control as ct
 
     p = rotor_plant(model, speed)
+    # python-control signal names may not contain '.': n3.x becomes n3_x
     return ct.ss(p.A, p.B, p.Cy, np.zeros((p.Cy.shape[0], p.n_inputs)),
-                 inputs=list(p.inputs), outputs=list(p.outputs), states=list(p.states))
+                 inputs=list(p.inputs), outputs=list(p.outputs),
+                 states=[s.replace(".", "_") for s in p.states])

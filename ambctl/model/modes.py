@@ -29,7 +29,7 @@ from ..types import _freeze
 from .rotor import RotorModel
 
 #: models with more DOFs than this use the sparse eigen solver
-DENSE_MAX_DOFS = 400
+DENSE_MAX_DOFS = 40
 #: |h| below this is reported as planar whirl
 PLANAR_WHIRL = 0.05
 _SHIFT = -1.0  # [rad/s], just left of the origin
@@ -116,8 +116,28 @@ def eigen(model: RotorModel, speed: float, n_modes: int) -> tuple[np.ndarray, np
         lam, vec = sla.eig(A.toarray(), B.toarray())
         ok = np.isfinite(lam)
         return lam[ok], vec[:, ok]
-    lam, vec = spla.eigs(A, k=k, M=B, sigma=_SHIFT, which="LM")
-    return lam, vec
+    # Shift-invert through the second-order structure: (A - σB) z = B w needs only one
+    # factorisation of K + σD + σ²M (n x n, not 2n x 2n):
+    #   z1 = -(K + σD + σ²M)⁻¹ (M w2 + (D + σM) w1),   z2 = w1 + σ z1,
+    # and ARPACK's largest ν of that operator give λ = σ + 1/ν.
+    n = model.n_dofs
+    sigma = _SHIFT
+    D = (model.C + speed * model.G).tocsc()
+    Msp = model.M.tocsc()
+    lu = spla.splu((model.K + sigma * D + sigma ** 2 * Msp).tocsc())
+    DsM = (D + sigma * Msp).tocsr()
+
+    def op(w):
+        w1, w2 = w[:n], w[n:]
+        z1 = -lu.solve(Msp @ w2 + DsM @ w1)
+        return np.concatenate([z1, w1 + sigma * z1])
+
+    OP = spla.LinearOperator((2 * n, 2 * n), matvec=op, dtype=float)
+    # a wide Krylov space: the roots come in pairs of equal modulus, and ARPACK restarts
+    # far less (measured: half the time at 80 vectors for 30 roots)
+    ncv = min(size - 1, max(2 * k + 1, 80))
+    nu, vec = spla.eigs(OP, k=k, which="LM", ncv=ncv)
+    return sigma + 1.0 / nu, vec
 
 
 def modes(model: RotorModel, speed: float | None = None, *, n_modes: int = 12) -> ModeSet:
@@ -145,12 +165,13 @@ def modes(model: RotorModel, speed: float | None = None, *, n_modes: int = 12) -
     keep.sort(key=lambda i: (abs(lam[i]), -lam[i].real))
     out = []
     ndof = model.n_dofs
+    pairs = _xy_pairs(model) if not model.planar else None
     for i in keep[:n_modes]:
         z = lam[i]
         q = vec[:ndof, i]
         q = q / q[np.argmax(np.abs(q))]
         real = abs(z.imag) <= tol
-        h = 0.0 if real or model.planar else _whirl_index(model, q)
+        h = 0.0 if real or model.planar else _whirl_index(pairs, q)
         if real:
             whirl = "real"
         elif model.planar or W == 0 or abs(h) < PLANAR_WHIRL:
@@ -166,18 +187,19 @@ def modes(model: RotorModel, speed: float | None = None, *, n_modes: int = 12) -
     return ModeSet(speed=W, modes=tuple(out))
 
 
-def _whirl_index(model: RotorModel, q: np.ndarray) -> float:
-    names = model.dofs
-    index = {name: i for i, name in enumerate(names)}
-    num = den = 0.0
-    for node in np.unique(model.dof_nodes):
-        ix, iy = index.get(f"n{node}.x"), index.get(f"n{node}.y")
-        if ix is None or iy is None:
-            continue
-        X, Y = q[ix], q[iy]
-        num += float(np.imag(np.conj(X) * Y))
-        den += float(abs(X) ** 2 + abs(Y) ** 2)
-    return -2.0 * num / den if den > 0 else 0.0
+def _xy_pairs(model: RotorModel) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the x and y DOFs of the nodes that have both."""
+    index = {name: i for i, name in enumerate(model.dofs)}
+    pairs = [(index[f"n{n}.x"], index[f"n{n}.y"]) for n in np.unique(model.dof_nodes)
+             if f"n{n}.x" in index and f"n{n}.y" in index]
+    ix, iy = (np.array(p, dtype=int) for p in zip(*pairs)) if pairs else (np.zeros(0, int),) * 2
+    return ix, iy
+
+
+def _whirl_index(pairs: tuple[np.ndarray, np.ndarray], q: np.ndarray) -> float:
+    X, Y = q[pairs[0]], q[pairs[1]]
+    den = float(np.sum(np.abs(X) ** 2 + np.abs(Y) ** 2))
+    return -2.0 * float(np.sum(np.imag(np.conj(X) * Y))) / den if den > 0 else 0.0
 
 
 def campbell(model: RotorModel, speeds, *, n_modes: int = 12) -> tuple[ModeSet, ...]:

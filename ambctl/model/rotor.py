@@ -177,9 +177,15 @@ def build_rotor(rotor) -> RotorModel:
     rows: dict[str, list] = {k: [] for k in "MKG"}
 
     def add(mat: str, idx, block) -> None:
-        idx = np.asarray(idx)
-        r, c = np.meshgrid(idx, idx, indexing="ij")
-        rows[mat].append((r.ravel(), c.ravel(), np.asarray(block).ravel()))
+        """Scatter block(s) into a matrix: idx (k,) with block (k, k), or (e, k) with
+        one (k, k) block shared by e elements."""
+        idx = np.atleast_2d(np.asarray(idx))
+        block = np.asarray(block, dtype=float)
+        e, k = idx.shape
+        r = np.broadcast_to(idx[:, :, None], (e, k, k))
+        c = np.broadcast_to(idx[:, None, :], (e, k, k))
+        v = np.broadcast_to(block, (e, k, k))
+        rows[mat].append((r.ravel(), c.ravel(), v.ravel()))
 
     node = 0
     for sec in rotor.shaft:
@@ -187,21 +193,25 @@ def build_rotor(rotor) -> RotorModel:
         L = sec.length / sec.elements
         Ke, Me, Mr = planar_beam(L, sec.diameter, sec.bore, mat["E"], mat["rho"], mat["nu"],
                                  theory=rotor.beam, shear_coefficient=rotor.shear_coefficient)
-        for _ in range(sec.elements):
-            a, b = node, node + 1
-            px = [dof(a, "x"), dof(a, "tx"), dof(b, "x"), dof(b, "tx")]
-            add("K", px, Ke)
-            add("M", px, Me)
-            if not rotor.planar:
-                py = [dof(a, "y"), dof(a, "ty"), dof(b, "y"), dof(b, "ty")]
-                add("K", py, Ke)
-                add("M", py, Me)
-                idx = px + py
-                Ge = np.zeros((8, 8))
-                Ge[:4, 4:] = 2 * Mr
-                Ge[4:, :4] = -2 * Mr
-                add("G", idx, Ge)
-            node += 1
+        a = node + np.arange(sec.elements)            # left node of each element
+        b = a + 1
+
+        def plane(t, r):
+            return np.stack([a * nd + dirs.index(t), a * nd + dirs.index(r),
+                             b * nd + dirs.index(t), b * nd + dirs.index(r)], axis=1)
+
+        px = plane("x", "tx")
+        add("K", px, Ke)
+        add("M", px, Me)
+        if not rotor.planar:
+            py = plane("y", "ty")
+            add("K", py, Ke)
+            add("M", py, Me)
+            Ge = np.zeros((8, 8))
+            Ge[:4, 4:] = 2 * Mr
+            Ge[4:, :4] = -2 * Mr
+            add("G", np.hstack([px, py]), Ge)
+        node += sec.elements
 
     def point_inertia(at, m, Id, Ip):
         n = _node_index(nodes, at)

@@ -267,8 +267,23 @@ def frequency_matches(reduced: Plant, full: Plant) -> tuple[FrequencyMatch, ...]
 
 
 def frequency_grid(reduced: Plant, full: Plant, f_max: float, n: int = 400) -> np.ndarray:
-    """Frequencies [Hz] for response comparisons: a log grid from f_max/1e4 to f_max,
-    plus both models' natural frequencies in range (where the peaks are)."""
+    """Frequencies for response comparisons.
+
+    Parameters
+    ----------
+    reduced, full : Plant
+        The two plants compared.
+    f_max : float
+        Highest frequency [Hz].
+    n : int
+        Points of the logarithmic part.
+
+    Returns
+    -------
+    ndarray
+        A log grid from f_max/1e4 to f_max [Hz], plus both models' natural frequencies in
+        range (where the peaks are), sorted.
+    """
     f = np.concatenate([np.logspace(np.log10(f_max) - 4, np.log10(f_max), n),
                         _natural_frequencies(full.A), _natural_frequencies(reduced.A)])
     return np.unique(f[(f > 0) & (f <= f_max)])

@@ -9,7 +9,8 @@ import pytest
 from numpydoc.validate import validate
 
 MODULES = ["ambctl.config", "ambctl.config.checks", "ambctl.model.plant",
-           "ambctl.model.elements", "ambctl.design", "ambctl.design.lqr",
+           "ambctl.model.elements", "ambctl.model.rotor", "ambctl.model.modes",
+           "ambctl.model.magnets", "ambctl.reduce", "ambctl.design", "ambctl.design.lqr",
            "ambctl.design.weights", "ambctl.cost", "ambctl.simulate", "ambctl.pipeline"]
 # GL08: no docstring; PR01: a parameter not documented; PR02: a documented parameter that
 # does not exist; SS01: no summary.

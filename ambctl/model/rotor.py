@@ -132,7 +132,18 @@ def mesh(rotor) -> np.ndarray:
 
 
 def materials(rotor) -> dict:
-    """The built-in materials, overridden and extended by ``rotor.materials``."""
+    """The built-in materials, overridden and extended by ``rotor.materials``.
+
+    Parameters
+    ----------
+    rotor : ambctl.config.sections.RotorSection
+        The rotor description.
+
+    Returns
+    -------
+    dict of str to dict
+        E [Pa], rho [kg/m³] and nu [-] of each material by name.
+    """
     from ..config.sections import MATERIAL_PRESETS
 
     out = {k: dict(v) for k, v in MATERIAL_PRESETS.items()}
@@ -142,7 +153,18 @@ def materials(rotor) -> dict:
 
 
 def bearing_coefficients(bearing) -> tuple[float, float]:
-    """(k_i [N/A], k_s [N/m]) of a validated bearing entry."""
+    """Current gain and negative stiffness of a validated bearing entry.
+
+    Parameters
+    ----------
+    bearing : ambctl.config.sections.Bearing
+        Given by k_i and k_s, or by its bias (see ``magnets.py``).
+
+    Returns
+    -------
+    tuple of float
+        k_i [N/A] and k_s [N/m].
+    """
     if bearing.bias is None:
         return bearing.k_i, bearing.k_s
     b = bearing.bias

@@ -1,0 +1,423 @@
+"""H∞ output feedback: LMI synthesis (Gahinet-Apkarian projection) and a Riccati baseline.
+
+LMI (Sivrioglu et al. eqs. 18-20; Gahinet & Apkarian 1994, theorem 4.3): a controller
+of the plant's order with ‖T_zw‖∞ < γ exists iff there are symmetric R, S with
+
+    [N_R 0; 0 I]' [[AR + RA', RC1', B1], [C1R, -γI, D11], [B1', D11', -γI]] [N_R 0; 0 I] < 0,
+    [N_S 0; 0 I]' [[A'S + SA, SB1, C1'], [B1'S, -γI, D11'], [C1, D11, -γI]] [N_S 0; 0 I] < 0,
+    [[R, I], [I, S]] ≥ 0,
+
+N_R a basis of the null space of [B2', D12'], N_S of [C2, D21]. Only R, S and γ are
+variables, which keeps the SDP small. γ is minimised (cvxpy, CLARABEL; SCS as fallback),
+then backed off by ``gamma_margin`` and the problem re-solved pushing [[R, I], [I, S]]
+away from singularity with R and S bounded: at the optimum I - RS is nearly singular
+and the reconstructed controller's poles run off to 1e7-1e9 rad/s. The controller then
+follows from the change of variables of Scherer, Gahinet & Chilali (1997) with X = S,
+Y = R held fixed (an LMI in Â, B̂, Ĉ, D̂ only; see ``lmi_tools.py``).
+
+The plant is first balanced (a state similarity, which leaves every norm unchanged) so
+the solver sees well-conditioned data.
+
+Riccati: python-control's ``hinfsyn`` (SLICOT SB10AD), run in a child process with a
+time limit, since on singular plants SLICOT can refuse or never return.
+
+Every design's H∞ norm is recomputed from the closed loop (python-control ``norm``,
+SLICOT AB13DD) and compared with the bound; its H2 norm and poles are reported too.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import DesignError
+from ..types import Check, _freeze
+from .generalized import GeneralizedPlant, check_assumptions
+from .lmi_tools import balance, controller_from_xy, solve
+
+#: relative slack allowed between the recomputed H∞ norm and the bound
+GAMMA_TOLERANCE = 1e-3
+RICCATI_TIMEOUT_S = 60.0
+
+
+@dataclass(frozen=True)
+class OutputController:
+    """A continuous controller u = K(s) y: xk' = A xk + B y, u = C xk + D y."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+    def __post_init__(self):
+        _freeze(self)
+
+    @property
+    def order(self) -> int:
+        return self.A.shape[0]
+
+    def statespace(self):
+        """The controller as a python-control StateSpace."""
+        import control as ct
+
+        return ct.ss(self.A, self.B, self.C, self.D)
+
+
+@dataclass(frozen=True)
+class HinfDesign:
+    """An output-feedback design with what was asked and what was achieved.
+
+    Parameters
+    ----------
+    kind : str
+        ``hinf`` or ``h2hinf``.
+    method : str
+        ``lmi`` or ``riccati``.
+    plant : GeneralizedPlant
+        The plant designed for.
+    controller : OutputController
+        K(s).
+    gamma_bound : float
+        The H∞ bound the final synthesis step imposed.
+    gamma_optimal : float
+        The smallest γ found (LMI optimum, or Riccati γ), before any back-off.
+    gamma_achieved : float
+        ‖T_zw‖∞ recomputed from the closed loop.
+    h2_norm : float or None
+        ‖T_z2w2‖₂ of the H2 channel, recomputed (inf for a channel with feedthrough).
+    h2_bound : float or None
+        The H2 bound of a mixed design.
+    gamma_riccati : float or None
+        γ of the Riccati baseline, when it ran.
+    poles : ndarray
+        Closed-loop poles [rad/s].
+    checks : tuple of Check
+        Stability, the bound, and (when available) the full model.
+    notes : tuple of str
+        What was skipped and why.
+    timings : dict of str to float
+        Wall time of each step [s].
+    """
+
+    kind: str
+    method: str
+    plant: GeneralizedPlant
+    controller: OutputController
+    gamma_bound: float
+    gamma_optimal: float
+    gamma_achieved: float
+    h2_norm: float | None
+    h2_bound: float | None
+    gamma_riccati: float | None
+    poles: np.ndarray
+    checks: tuple[Check, ...]
+    notes: tuple[str, ...] = ()
+    timings: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        _freeze(self)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+
+def _nullspace(M: np.ndarray) -> np.ndarray:
+    import scipy.linalg as sla
+
+    return sla.null_space(M)
+
+
+def projection_sdp(P: GeneralizedPlant, *, gamma: float | None = None,
+                   condition: bool = False, bound: float | None = None,
+                   margin: float = 1e-8):
+    """Solve the projected H∞ LMIs (18)-(20) for R, S (and γ when not given).
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        A (balanced) plant.
+    gamma : float, optional
+        Fixed bound; minimised when omitted.
+    condition : bool
+        Maximise the smallest eigenvalue of [[R, I], [I, S]] (at a fixed γ).
+    bound : float, optional
+        Upper bound on R and S.
+    margin : float
+        Margin of the strict inequalities when γ is minimised.
+
+    Returns
+    -------
+    tuple
+        (R, S, γ) as ndarrays and float.
+    """
+    import cvxpy as cp
+
+    n, nw, nz = P.order, len(P.w), len(P.z)
+    A, B1, C1, D11 = P.A, P.B1, P.C1, P.D11
+    NR = _nullspace(np.hstack([P.B2.T, P.D12.T]))
+    NS = _nullspace(np.hstack([P.C2, P.D21]))
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    g = cp.Variable(nonneg=True) if gamma is None else gamma
+    I_z, I_w, I_n = np.eye(nz), np.eye(nw), np.eye(n)
+    LR = cp.bmat([[A @ R + R @ A.T, R @ C1.T, B1], [C1 @ R, -g * I_z, D11],
+                  [B1.T, D11.T, -g * I_w]])
+    LS = cp.bmat([[A.T @ S + S @ A, S @ B1, C1.T], [B1.T @ S, -g * I_w, D11.T],
+                  [C1, D11, -g * I_z]])
+    TR = np.block([[NR, np.zeros((n + nz, nw))], [np.zeros((nw, NR.shape[1])), I_w]])
+    TS = np.block([[NS, np.zeros((n + nw, nz))], [np.zeros((nz, NS.shape[1])), I_z]])
+    t = cp.Variable() if condition else margin  # margin of the strict inequalities
+    cons = []
+    for T, L in ((TR, LR), (TS, LS)):
+        if T.shape[1]:
+            M = T.T @ L @ T
+            cons.append(0.5 * (M + M.T) << -t * np.eye(T.shape[1]))
+    coupling = cp.bmat([[R, I_n], [I_n, S]])
+    if condition:
+        # one margin for all three: the projected LMIs keep slack for the reconstruction,
+        # and [[R, I], [I, S]] stays away from singularity
+        cons += [0.5 * (coupling + coupling.T) >> t * np.eye(2 * n)]
+        objective = cp.Maximize(t)
+    else:
+        cons += [0.5 * (coupling + coupling.T) >> 0]
+        objective = cp.Minimize(g)
+    if bound is not None:
+        cons += [R << bound * I_n, S << bound * I_n]
+    solve(cp.Problem(objective, cons), "H∞ (projection) LMIs")
+    gam = float(g.value) if gamma is None else float(gamma)
+    return np.asarray(R.value), np.asarray(S.value), gam
+
+
+def closed_loop(P: GeneralizedPlant, K: OutputController):
+    """The lower LFT of P and K: T_zw as a python-control StateSpace."""
+    return P.statespace().lft(K.statespace(), nu=len(P.u), ny=len(P.y))
+
+
+def hinf_norm(sys) -> float:
+    """‖sys‖∞ (python-control ``norm``, SLICOT AB13DD); inf when unstable."""
+    import control as ct
+
+    if np.any(np.linalg.eigvals(sys.A).real >= 0):
+        return float("inf")
+    return float(ct.norm(sys, p="inf", tol=1e-10, print_warning=False))
+
+
+def h2_norm(sys) -> float:
+    """‖sys‖₂; inf with a direct feedthrough or when unstable."""
+    import control as ct
+
+    if np.any(np.linalg.eigvals(sys.A).real >= 0):
+        return float("inf")
+    D = np.asarray(sys.D)
+    scale = max(1.0, float(np.abs(np.asarray(sys.C)).max(initial=0.0)),
+                float(np.abs(np.asarray(sys.B)).max(initial=0.0)))
+    if np.any(np.abs(D) > 1e-9 * scale):
+        return float("inf")
+    return float(ct.norm(ct.ss(sys.A, sys.B, sys.C, np.zeros_like(D)), p=2,
+                         print_warning=False))
+
+
+def _riccati(P: GeneralizedPlant):
+    """python-control's hinfsyn in a forked child with a time limit."""
+    import multiprocessing as mp
+
+    def work(conn):
+        import control as ct
+        try:
+            K, _, gam, _ = ct.hinfsyn(P.statespace(), len(P.y), len(P.u))
+            conn.send(("ok", (np.asarray(K.A), np.asarray(K.B), np.asarray(K.C),
+                              np.asarray(K.D), float(gam))))
+        except Exception as exc:  # slycot's own error types
+            conn.send(("error", str(exc).strip().splitlines()[0] if str(exc).strip()
+                       else type(exc).__name__))
+        conn.close()
+
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=work, args=(child,), daemon=True)
+    proc.start()
+    child.close()
+    if parent.poll(RICCATI_TIMEOUT_S):
+        status, value = parent.recv()
+    else:
+        status, value = "error", f"no answer within {RICCATI_TIMEOUT_S:g} s"
+    proc.join(1.0)
+    if proc.is_alive():
+        proc.kill()
+    return status, value
+
+
+def riccati_baseline(P: GeneralizedPlant) -> tuple[OutputController | None, float | None, str]:
+    """The Riccati H∞ controller and its γ, or None with the reason it was skipped.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The plant.
+
+    Returns
+    -------
+    tuple
+        (controller or None, γ or None, note).
+    """
+    violated = check_assumptions(P, "riccati")
+    if violated:
+        return None, None, "Riccati baseline skipped: " + "; ".join(violated)
+    status, value = _riccati(P)
+    if status != "ok":
+        return None, None, f"Riccati baseline failed: {value}"
+    A, B, C, D, gam = value
+    return OutputController(A, B, C, D, inputs=P.y, outputs=P.u), gam, ""
+
+
+def evaluate(kind: str, method: str, P: GeneralizedPlant, K: OutputController, *,
+             gamma_bound: float, gamma_optimal: float, h2_channel=None,
+             h2_bound: float | None = None, gamma_riccati: float | None = None,
+             notes=(), timings=None) -> HinfDesign:
+    """Recompute a controller's norms and poles from the closed loop, and check them.
+
+    Parameters
+    ----------
+    kind, method : str
+        What was designed, and how.
+    P : GeneralizedPlant
+        The plant.
+    K : OutputController
+        The controller.
+    gamma_bound : float
+        The bound the synthesis imposed.
+    gamma_optimal : float
+        The optimum found before back-off.
+    h2_channel : tuple of (list of int, list of int), optional
+        (w indices, z indices) of the H2 channel; all of w and z when omitted.
+    h2_bound : float, optional
+        The H2 bound of a mixed design.
+    gamma_riccati : float, optional
+        The Riccati baseline's γ.
+    notes : sequence of str
+        Notes to carry.
+    timings : dict, optional
+        Step timings [s].
+
+    Returns
+    -------
+    HinfDesign
+    """
+    cl = closed_loop(P, K)
+    poles = np.linalg.eigvals(np.asarray(cl.A))
+    stable = bool(np.all(poles.real < 0))
+    gam = hinf_norm(cl)
+    wi, zi = h2_channel if h2_channel is not None else (list(range(len(P.w))),
+                                                        list(range(len(P.z))))
+    h2 = h2_norm(cl[zi, wi]) if stable else float("inf")
+    checks = [Check("closed_loop_stable", stable,
+                    f"largest closed-loop real part {float(np.max(poles.real)):.6g} 1/s"),
+              Check("hinf_within_bound", stable and gam <= gamma_bound * (1 + GAMMA_TOLERANCE),
+                    f"recomputed ‖T_zw‖∞ = {gam:.6g} against the bound {gamma_bound:.6g} "
+                    f"(tolerance {GAMMA_TOLERANCE:.0e})")]
+    if h2_bound is not None:
+        checks.append(Check("h2_within_bound", h2 <= h2_bound * (1 + GAMMA_TOLERANCE),
+                            f"recomputed ‖T_z2w2‖₂ = {h2:.6g} against the bound "
+                            f"{h2_bound:.6g}"))
+    return HinfDesign(kind=kind, method=method, plant=P, controller=K,
+                      gamma_bound=float(gamma_bound), gamma_optimal=float(gamma_optimal),
+                      gamma_achieved=gam, h2_norm=h2, h2_bound=h2_bound,
+                      gamma_riccati=gamma_riccati, poles=poles, checks=tuple(checks),
+                      notes=tuple(n for n in notes if n), timings=dict(timings or {}))
+
+
+def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02,
+         baseline: bool = True) -> HinfDesign:
+    """Suboptimal H∞ output-feedback controller of the plant's order.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The plant; D22 must be zero for ``lmi`` (python-control handles it in
+        ``riccati``).
+    method : str
+        ``lmi`` (projection LMIs, any plant meeting stabilisability/detectability) or
+        ``riccati`` (python-control ``hinfsyn``).
+    gamma_margin : float
+        Relative back-off from the optimal γ before reconstructing (``lmi``).
+    baseline : bool
+        Also run the Riccati design for comparison (``lmi``), skipped with a note when
+        its assumptions fail.
+
+    Returns
+    -------
+    HinfDesign
+    """
+    methods = ("lmi", "riccati")
+    if method not in methods:
+        raise ValueError(f"unknown H∞ method {method!r}; valid: {', '.join(methods)}")
+    violated = check_assumptions(P, method)
+    if violated:
+        raise DesignError(f"H∞ ({method}): the plant violates " + "; ".join(violated))
+    timings: dict[str, float] = {}
+    notes: list[str] = []
+    t0 = time.perf_counter()
+    K_ric, gam_ric, note = riccati_baseline(P) if (baseline or method == "riccati") else \
+        (None, None, "")
+    timings["riccati"] = time.perf_counter() - t0
+    notes.append(note)
+    if method == "riccati":
+        if K_ric is None:
+            raise DesignError(note.replace("baseline skipped", "design impossible")
+                              .replace("baseline failed", "design failed"))
+        return evaluate("hinf", "riccati", P, K_ric, gamma_bound=gam_ric,
+                        gamma_optimal=gam_ric, gamma_riccati=gam_ric, notes=notes,
+                        timings=timings)
+    if np.any(P.D22 != 0):
+        raise DesignError("H∞ (lmi): D22 must be zero (the plant's u must not reach y "
+                          "directly); use method: riccati")
+    t0 = time.perf_counter()
+    Pb, _ = balance(P)      # a state similarity: K (from y to u) is the same for P
+    timings["balance"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    R0, S0, gam_opt = projection_sdp(Pb)
+    timings["solve_gamma"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    K, gamma, tried = _reconstruct(P, Pb, R0, S0, gam_opt, gamma_margin)
+    timings["conditioned_solve_and_reconstruct"] = time.perf_counter() - t0
+    if tried > 1:
+        notes.append(f"the controller was reconstructed at γ = {gamma:.6g}, after "
+                     f"{tried - 1} larger back-off(s) from the solver's optimum "
+                     f"{gam_opt:.6g} (an ill-conditioned SDP)")
+    return evaluate("hinf", "lmi", P, K, gamma_bound=gamma, gamma_optimal=gam_opt,
+                    gamma_riccati=gam_ric, notes=notes, timings=timings)
+
+
+#: back-off factors (times gamma_margin) tried in turn until a controller checks out
+BACKOFF_STEPS = (1.0, 2.5, 5.0, 10.0, 25.0)
+
+
+def _reconstruct(P, Pb, R0, S0, gam_opt, margin):
+    """Relax γ, re-solve for a well-conditioned (R, S), rebuild K and verify it on the
+    closed loop; back off further while the rebuilt controller fails the check."""
+    scale = max(1.0, float(np.max(np.linalg.eigvalsh(R0))),
+                float(np.max(np.linalg.eigvalsh(S0))))
+    last = None
+    for k, step in enumerate(BACKOFF_STEPS, start=1):
+        gamma = gam_opt * (1 + step * margin)
+        try:
+            # bounded by the scale of the optimal solution, the common margin of the
+            # projected LMIs and of [[R, I], [I, S]] is maximised at the relaxed bound
+            R, S, _ = projection_sdp(Pb, gamma=gamma, condition=True, bound=scale)
+            Ak, Bk, Ck, Dk = controller_from_xy(Pb, X=S, Y=R, gamma=gamma)
+        except DesignError as exc:
+            last = str(exc)
+            continue
+        K = OutputController(Ak, Bk, Ck, Dk, inputs=P.y, outputs=P.u)
+        cl = closed_loop(P, K)
+        if hinf_norm(cl) <= gamma * (1 + GAMMA_TOLERANCE):
+            return K, gamma, k
+        last = f"the rebuilt controller missed the bound {gamma:.6g}"
+    raise DesignError(f"H∞ (lmi): no controller could be rebuilt within "
+                      f"{BACKOFF_STEPS[-1] * margin:.0%} of the LMI optimum {gam_opt:.6g} "
+                      f"({last})")

@@ -227,3 +227,50 @@ def full_model_check(controller: Controller, full, projection: np.ndarray) -> Ch
                  f"on the full model ({len(poles)} states): largest real part "
                  f"{stability_margin(poles):.6g} 1/s, smallest damping ratio "
                  f"{float(np.min(zeta)):.4g}")
+
+
+def output_feedback_full_loop(controller, full) -> np.ndarray:
+    """Closed-loop state matrix of an output-feedback K(s) on the full rotor model.
+
+    The controller sees the error e = -y (the sensors, for a zero reference) and commands
+    u = K(s) e, as in the mixed-sensitivity plant it was designed on.
+
+    Parameters
+    ----------
+    controller : OutputController
+        K(s) = (A_K, B_K, C_K, D_K).
+    full : Plant
+        The full plant with its sensor matrix Cy.
+
+    Returns
+    -------
+    ndarray
+        [[A - B D_K Cy, B C_K], [-B_K Cy, A_K]].
+    """
+    K = controller
+    C = full.Cy
+    return np.block([[full.A - full.B @ K.D @ C, full.B @ K.C], [-K.B @ C, K.A]])
+
+
+def output_feedback_full_check(controller, full) -> Check:
+    """Whether an output-feedback design stabilises the full model (spillover check).
+
+    Parameters
+    ----------
+    controller : OutputController
+        The controller designed on the reduced model.
+    full : Plant
+        The full plant.
+
+    Returns
+    -------
+    Check
+        ``full_model_stable`` with the largest real part and smallest damping ratio.
+    """
+    poles = np.linalg.eigvals(output_feedback_full_loop(controller, full))
+    mag = np.abs(poles)
+    zeta = np.where(mag > 0, -poles.real / np.where(mag > 0, mag, 1.0), 1.0)
+    return Check("full_model_stable", is_stable(poles),
+                 f"on the full model ({len(poles)} states): largest real part "
+                 f"{stability_margin(poles):.6g} 1/s, smallest damping ratio "
+                 f"{float(np.min(zeta)):.4g}")

@@ -128,6 +128,61 @@ def _rotor_initial_state(cfg: Config, plant: Plant, full: Plant, projection):
     return projection @ x_full, u0
 
 
+def generalized_plant(cfg: Config, plant: Plant):
+    """The generalised plant an output-feedback design works on.
+
+    Parameters
+    ----------
+    cfg : Config
+        The config (``plant.generalized``, or the mixed-sensitivity weights W1-W3).
+    plant : Plant
+        The (reduced) plant with sensors, for mixed sensitivity.
+
+    Returns
+    -------
+    GeneralizedPlant
+    """
+    from .design.generalized import from_matrices, mixed_sensitivity
+
+    if cfg.plant is not None and cfg.plant.generalized is not None:
+        g = cfg.plant.generalized
+        return from_matrices({k: getattr(g, k) for k in ("A", "B1", "B2", "C1", "C2", "D11",
+                                                         "D12", "D21", "D22")},
+                             u=plant.inputs)
+    w = cfg.weights
+    return mixed_sensitivity(plant, W1=w.W1, W2=w.W2, W3=w.W3)
+
+
+def _output_feedback(cfg: Config, kind: str, plant: Plant, full: Plant | None):
+    """Design an H∞ or mixed H2/H∞ controller, checked on the full model if there is one."""
+    from dataclasses import replace
+
+    from .cost import output_feedback_full_check
+    from .design.generalized import check_assumptions
+    from .design.hinf import hinf
+    from .design.mixed import h2hinf
+
+    c = cfg.controller
+    P = generalized_plant(cfg, plant)
+    method = c.method if kind == "hinf" else "lmi"
+    violated = check_assumptions(P, method)
+    if violated:
+        raise ConfigError(cfg.source, [Problem("plant" if cfg.plant else "weights",
+                                               f"{kind} ({method}) needs {v}")
+                                       for v in violated])
+    if kind == "hinf":
+        result = hinf(P, method=method, gamma_margin=c.gamma_margin,
+                      baseline=c.riccati_baseline)
+    else:
+        h2 = c.h2
+        result = h2hinf(P, gamma=c.gamma, gamma_factor=c.gamma_factor,
+                        h2_w=h2.w if h2 else None, h2_z=h2.z if h2 else None)
+    if full is not None and full.Cy is not None and cfg.rotor is not None:
+        result = replace(result, checks=result.checks + (
+            output_feedback_full_check(result.controller, full),))
+    return result
+
+
 def run(cfg: Config, *, until: str = "simulate") -> RunResult:
     """Run the pipeline on a validated config up to and including a stage.
 
@@ -170,10 +225,16 @@ def run(cfg: Config, *, until: str = "simulate") -> RunResult:
         x0, u0 = _rotor_initial_state(cfg, plant, full, projection)
     else:
         x0, u0 = initial_state(cfg, plant)
-    weights = resolve_weights(cfg.weights, plant)
+    from .config.fields import STATE_FEEDBACK
+
+    state_fb = [k for k in cfg.kinds if k in STATE_FEEDBACK]
+    weights = resolve_weights(cfg.weights, plant) if state_fb else None
     t0 = time.perf_counter()
     designs = {}
     for kind in cfg.kinds:
+        if kind not in STATE_FEEDBACK:
+            designs[kind] = _output_feedback(cfg, kind, plant, full)
+            continue
         ev = evaluate(design(plant, weights, kind=kind), weights, x0, u0)
         if cfg.rotor is not None and projection is not None:
             ev = Evaluation(ev.controller, ev.cost,
@@ -186,6 +247,7 @@ def run(cfg: Config, *, until: str = "simulate") -> RunResult:
     t0 = time.perf_counter()
     sims = {kind: simulate(ev, weights, x0=x0, u0=u0, t_end=cfg.simulate.t_end,
                            dt=cfg.simulate.dt)
-            for kind, ev in designs.items() if ev.cost is not None}
+            for kind, ev in designs.items()
+            if isinstance(ev, Evaluation) and ev.cost is not None}
     timings["simulate"] = time.perf_counter() - t0
     return RunResult(cfg, plant, weights, designs, sims, timings, **base)

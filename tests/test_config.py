@@ -43,7 +43,7 @@ BAD = [
     ("missing-weights", lambda d: _delete(d, "weights"),
      r"^weights$", r"required by controller, but missing"),
     ("missing-R", lambda d: _delete(d, "weights.R"),
-     r"^weights\.R$", r"required, but missing"),
+     r"^weights\.R$", r"required by lqr_rate, but missing"),
     ("bad-controller-type", lambda d: _set(d, "controller.type", "lqr_rat"),
      r"^controller\.type$", r"did you mean 'lqr_rate'\?"),
     ("bad-compare-item", lambda d: _set(d, "controller.compare", ["lqr", "hinf2"]),

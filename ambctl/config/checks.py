@@ -107,6 +107,8 @@ def _check_matrices(plant_cfg) -> list[Problem]:
         if p is not None:
             problems.append(p)
 
+    if plant_cfg.generalized is not None:
+        return _check_generalized(plant_cfg.generalized)
     if plant_cfg.second_order is not None:
         so = plant_cfg.second_order
         base = "plant.second_order"
@@ -170,6 +172,31 @@ def check_design(cfg: Config, plant) -> list[Problem]:
         problems += _check_simulate(cfg.simulate, plant)
     if cfg.controller is None:
         return problems
+    from .fields import STATE_FEEDBACK
+
+    state_fb = [k for k in cfg.kinds if k in STATE_FEEDBACK]
+    output_fb = [k for k in cfg.kinds if k not in STATE_FEEDBACK]
+    generalized = cfg.plant is not None and cfg.plant.generalized is not None
+    if output_fb and not generalized:
+        if plant.Cy is None or not plant.outputs:
+            problems.append(Problem("rotor.sensors" if cfg.rotor else "plant",
+                                    f"{output_fb[0]} needs sensors: give rotor.sensors, or "
+                                    f"the plant as plant.generalized"))
+        if not any(getattr(cfg.weights, k) is not None for k in ("W1", "W2", "W3")):
+            problems.append(Problem("weights.W1", f"{output_fb[0]} on a plant needs the "
+                                                  f"mixed-sensitivity weights W1, W2 (W3)"))
+    if not state_fb:
+        return problems
+    if generalized:
+        return problems + [Problem("controller.type", f"{state_fb[0]} is state feedback: it "
+                                                      f"needs plant.second_order, "
+                                                      f"state_space or a rotor")]
+    for key in ("Q", "R"):
+        if getattr(cfg.weights, key) is None:
+            problems.append(Problem(f"weights.{key}", f"required by {state_fb[0]}, but "
+                                                      f"missing"))
+    if problems:
+        return problems
     m = plant.n_inputs
     if m == 0:
         return problems + [Problem("rotor.bearings" if cfg.rotor else "plant",
@@ -212,7 +239,7 @@ def check_design(cfg: Config, plant) -> list[Problem]:
     if problems:
         return problems
 
-    for kind in cfg.kinds:
+    for kind in state_fb:
         if kind == "lqr":
             A, B, Qw = plant.A, plant.B, weights.Q
             pair = "(A, B)"
@@ -374,4 +401,37 @@ def check_rotor(cfg: Config) -> list[Problem]:
                 if "dofs" in master.model_fields_set:
                     problems.append(Problem(f"reduce.masters[{i}].dofs",
                                             "a planar rotor has only x and tx"))
+    return problems
+
+
+def _check_generalized(g) -> list[Problem]:
+    """Shapes of plant.generalized against A, B1, B2, C1, C2."""
+    base = "plant.generalized"
+    A = np.array(g.A)
+    n = A.shape[0]
+    problems = []
+    if A.shape != (n, n):
+        problems.append(Problem(f"{base}.A", f"expected a square matrix, got "
+                                             f"{A.shape[0]}x{A.shape[1]}"))
+    dims = {}
+    for key, rows in (("B1", n), ("B2", n)):
+        M = np.array(getattr(g, key))
+        dims[key] = M.shape[1]
+        if M.shape[0] != rows:
+            problems.append(Problem(f"{base}.{key}", f"expected {rows} rows (one per state), "
+                                                     f"got {M.shape[0]}"))
+    for key in ("C1", "C2"):
+        M = np.array(getattr(g, key))
+        dims[key] = M.shape[0]
+        if M.shape[1] != n:
+            problems.append(Problem(f"{base}.{key}", f"expected {n} columns (one per "
+                                                     f"state), got {M.shape[1]}"))
+    for key, (r, c) in (("D11", ("C1", "B1")), ("D12", ("C1", "B2")), ("D21", ("C2", "B1")),
+                        ("D22", ("C2", "B2"))):
+        M = getattr(g, key)
+        if M is not None and np.array(M).shape != (dims[r], dims[c]):
+            problems.append(Problem(f"{base}.{key}", f"expected a {dims[r]}x{dims[c]} matrix "
+                                                     f"(rows of {r}, columns of {c}), got "
+                                                     f"{np.array(M).shape[0]}x"
+                                                     f"{np.array(M).shape[1]}"))
     return problems

@@ -14,7 +14,9 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict
 
 #: controller types the design stage knows
-CONTROLLER_TYPES = ("lqr", "lqr_rate")
+CONTROLLER_TYPES = ("lqr", "lqr_rate", "hinf", "h2hinf")
+#: controller types that are state feedback (the others are output feedback)
+STATE_FEEDBACK = ("lqr", "lqr_rate")
 
 def short(value: Any) -> str:
     text = repr(value)
@@ -138,7 +140,7 @@ WeightSpec = Annotated[Union[Literal["energy"], float, tuple[float, ...],
                              tuple[tuple[float, ...], ...], ScaledDiagonal],
                        BeforeValidator(_as_weight)]
 Seconds = Annotated[float, BeforeValidator(_as_number), AfterValidator(_positive("s"))]
-ControllerType = Annotated[Literal["lqr", "lqr_rate"],
+ControllerType = Annotated[Literal["lqr", "lqr_rate", "hinf", "h2hinf"],
                            BeforeValidator(_choice(CONTROLLER_TYPES))]
 Names = tuple[str, ...]
 

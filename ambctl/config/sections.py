@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
-from .fields import ControllerType, Matrix, Names, Number, Seconds, Vector, WeightSpec
+from .fields import (ControllerType, Count, Matrix, Names, Number, Seconds, Vector, WeightSpec,
+                     choice, negative, non_negative, positive)
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -28,33 +29,96 @@ class StateSpacePlant(_Section):
     states: Names | None = Field(None, description="names of the states")
 
 
+class GeneralizedPlantSpec(_Section):
+    """x' = A x + B1 w + B2 u, z = C1 x + D11 w + D12 u, y = C2 x + D21 w + D22 u."""
+
+    A: Matrix
+    B1: Matrix
+    B2: Matrix
+    C1: Matrix
+    C2: Matrix
+    D11: Matrix | None = None
+    D12: Matrix | None = None
+    D21: Matrix | None = None
+    D22: Matrix | None = None
+
+
 class PlantSection(_Section):
-    """The plant: exactly one of ``second_order`` and ``state_space``."""
+    """The plant: exactly one of ``second_order``, ``state_space`` and ``generalized``."""
 
     second_order: SecondOrderPlant | None = None
     state_space: StateSpacePlant | None = None
+    generalized: GeneralizedPlantSpec | None = None
     inputs: Names | None = Field(None, description="names of the inputs (forces)")
 
     @model_validator(mode="after")
     def _one_form(self):
-        if (self.second_order is None) == (self.state_space is None):
-            raise ValueError("expected exactly one of second_order, state_space")
+        given = [x for x in (self.second_order, self.state_space, self.generalized)
+                 if x is not None]
+        if len(given) != 1:
+            raise ValueError("expected exactly one of second_order, state_space, generalized")
+        return self
+
+
+class WeightFilter(_Section):
+    """A frequency weight on every channel: num/den in s, or dc_gain, hf_gain and
+    crossover_hz (w(s) = (s/M + ω_B)/(s + ω_B A), 1/A = dc_gain, 1/M = hf_gain)."""
+
+    num: Vector | None = Field(None, description="numerator coefficients, highest power first")
+    den: Vector | None = Field(None, description="denominator coefficients")
+    dc_gain: positive("-") | None = None
+    hf_gain: non_negative("-") | None = Field(None, description="0: strictly proper")
+    crossover_hz: positive("Hz") | None = None
+
+    @model_validator(mode="after")
+    def _form(self):
+        tf = self.num is not None or self.den is not None
+        shape = any(x is not None for x in (self.dc_gain, self.hf_gain, self.crossover_hz))
+        if tf == shape:
+            raise ValueError("expected either num and den, or dc_gain, hf_gain and "
+                             "crossover_hz [Hz]")
+        if tf and (self.num is None or self.den is None):
+            raise ValueError("expected both num and den")
+        if tf and len(self.num) > len(self.den):
+            raise ValueError("expected a proper weight (num no longer than den)")
+        if shape and None in (self.dc_gain, self.hf_gain, self.crossover_hz):
+            raise ValueError("expected dc_gain, hf_gain and crossover_hz [Hz]")
         return self
 
 
 class WeightsSection(_Section):
-    """Cost weights: 'energy' (Q only), a number (times I), a list (diagonal) or a matrix."""
+    """Cost weights: LQR's Q, R, S ('energy' for Q, a number times I, a list (diagonal)
+    or a matrix), and the mixed-sensitivity filters W1 (on S), W2 (on KS), W3 (on T)."""
 
-    Q: WeightSpec = Field(description="state weight; 'energy' is blockdiag(K, M)")
-    R: WeightSpec = Field(description="force weight, positive definite")
+    Q: WeightSpec | None = Field(None, description="state weight; 'energy' is "
+                                                   "blockdiag(K, M)")
+    R: WeightSpec | None = Field(None, description="force weight, positive definite")
     S: WeightSpec | None = Field(None, description="force-rate weight (lqr_rate), "
                                                    "positive definite")
+    W1: WeightFilter | None = Field(None, description="weight on S (performance)")
+    W2: WeightFilter | None = Field(None, description="weight on KS (control effort)")
+    W3: WeightFilter | None = Field(None, description="weight on T")
+
+
+class Channel(_Section):
+    """A channel of the generalised plant: indices (from 0) into w and z."""
+
+    w: tuple[int, ...] | None = None
+    z: tuple[int, ...] | None = None
 
 
 class ControllerSection(_Section):
     type: ControllerType = Field(description="the controller to design")
     compare: tuple[ControllerType, ...] = Field(
         (), description="also design these, evaluated on the same cost")
+    method: choice("lmi", "riccati") = Field("lmi", description="H∞ synthesis (hinf)")
+    gamma_margin: positive("-") = Field(0.02, description="back-off from the optimal γ "
+                                                          "before reconstruction")
+    gamma: positive("-") | None = Field(None, description="H∞ bound (h2hinf)")
+    gamma_factor: positive("-") = Field(1.2, description="H∞ bound as a factor on the "
+                                                         "optimal γ (h2hinf)")
+    h2: Channel | None = Field(None, description="the H2 channel (h2hinf); all of w, z")
+    riccati_baseline: bool = Field(True, description="also run the Riccati H∞ design")
 
 
 class Velocity(_Section):
@@ -88,7 +152,6 @@ class OutputSection(_Section):
 
 # ---------------------------------------------------------------------------------- rotor
 
-from .fields import Count, choice, negative, non_negative, positive  # noqa: E402
 
 Metres = positive("m")
 Position = non_negative("m")

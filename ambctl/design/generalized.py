@@ -135,7 +135,7 @@ def weight_tf(spec):
     if spec.num is not None:
         return ct.tf(list(spec.num), list(spec.den))
     wb = 2 * np.pi * spec.crossover_hz
-    return ct.tf([1.0 / spec.hf_gain, wb], [1.0, wb / spec.dc_gain])
+    return ct.tf([spec.hf_gain, wb], [1.0, wb / spec.dc_gain])
 
 
 def mixed_sensitivity(plant: Plant, *, W1=None, W2=None, W3=None) -> GeneralizedPlant:

@@ -8,15 +8,19 @@ of the plant's order with ‖T_zw‖∞ < γ exists iff there are symmetric R, S
     [[R, I], [I, S]] ≥ 0,
 
 N_R a basis of the null space of [B2', D12'], N_S of [C2, D21]. Only R, S and γ are
-variables, which keeps the SDP small. γ is minimised (cvxpy, CLARABEL; SCS as fallback),
-then backed off by ``gamma_margin`` and the problem re-solved pushing [[R, I], [I, S]]
-away from singularity with R and S bounded: at the optimum I - RS is nearly singular
-and the reconstructed controller's poles run off to 1e7-1e9 rad/s. The controller then
-follows from the change of variables of Scherer, Gahinet & Chilali (1997) with X = S,
-Y = R held fixed (an LMI in Â, B̂, Ĉ, D̂ only; see ``lmi_tools.py``).
+variables, which keeps the SDP small. γ is minimised (cvxpy, CLARABEL; SCS as fallback)
+twice: on the diagonally balanced plant, then on the plant transformed so that the first
+solution's R and S are equal and diagonal (a contragredient state similarity, as in
+balanced realisation; norms are unchanged). Without it, a weight with a slow pole (an
+almost-integrating W1) left the solution's eigenvalues spread over 1e9 and the solver's
+γ 6 % off the Riccati optimum; with it, within 0.2 %.
 
-The plant is first balanced (a state similarity, which leaves every norm unchanged) so
-the solver sees well-conditioned data.
+γ is then backed off by ``gamma_margin`` and the change-of-variables LMI of Scherer,
+Gahinet & Chilali (1997) solved at that bound maximising α in [[X, αI], [αI, Y]] ≥ 0,
+with X and Y bounded: this pushes I - XY away from singularity, where the
+reconstructed controller's poles would run off to 1e7-1e9 rad/s. The controller follows
+from the variables exactly (``lmi_tools.py``) and is verified on the closed loop; if it
+misses the bound, γ is backed off further.
 
 Riccati: python-control's ``hinfsyn`` (SLICOT SB10AD), run in a child process with a
 time limit, since on singular plants SLICOT can refuse or never return.
@@ -35,7 +39,7 @@ import numpy as np
 from ..errors import DesignError
 from ..types import Check, _freeze
 from .generalized import GeneralizedPlant, check_assumptions
-from .lmi_tools import balance, controller_from_xy, solve
+from .lmi_tools import balance, conditioned_controller, lyapunov_balance, solve
 
 #: relative slack allowed between the recomputed H∞ norm and the bound
 GAMMA_TOLERANCE = 1e-3
@@ -377,18 +381,19 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
         raise DesignError("H∞ (lmi): D22 must be zero (the plant's u must not reach y "
                           "directly); use method: riccati")
     t0 = time.perf_counter()
-    Pb, _ = balance(P)      # a state similarity: K (from y to u) is the same for P
-    timings["balance"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    R0, S0, gam_opt = projection_sdp(Pb)
+    Pb, _ = balance(P)      # state similarities: K (from y to u) is the same for P
+    R0, S0, _ = projection_sdp(Pb)
+    # re-balance with the first solution (a contragredient transformation that makes R
+    # and S equal and diagonal), then solve again: the SDP is then well conditioned
+    Pb, sigma = lyapunov_balance(Pb, R0, S0)
+    _, _, gam_opt = projection_sdp(Pb)
     timings["solve_gamma"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    K, gamma, tried = _reconstruct(P, Pb, R0, S0, gam_opt, gamma_margin)
+    K, gamma, tried = _reconstruct(P, Pb, gam_opt, gamma_margin, float(np.max(sigma)))
     timings["conditioned_solve_and_reconstruct"] = time.perf_counter() - t0
     if tried > 1:
         notes.append(f"the controller was reconstructed at γ = {gamma:.6g}, after "
-                     f"{tried - 1} larger back-off(s) from the solver's optimum "
-                     f"{gam_opt:.6g} (an ill-conditioned SDP)")
+                     f"{tried - 1} larger back-off(s) from the LMI optimum {gam_opt:.6g}")
     return evaluate("hinf", "lmi", P, K, gamma_bound=gamma, gamma_optimal=gam_opt,
                     gamma_riccati=gam_ric, notes=notes, timings=timings)
 
@@ -397,19 +402,14 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
 BACKOFF_STEPS = (1.0, 2.5, 5.0, 10.0, 25.0)
 
 
-def _reconstruct(P, Pb, R0, S0, gam_opt, margin):
-    """Relax γ, re-solve for a well-conditioned (R, S), rebuild K and verify it on the
-    closed loop; back off further while the rebuilt controller fails the check."""
-    scale = max(1.0, float(np.max(np.linalg.eigvalsh(R0))),
-                float(np.max(np.linalg.eigvalsh(S0))))
+def _reconstruct(P, Pb, gam_opt, margin, scale):
+    """Relax γ, solve the change-of-variables LMI for a well-conditioned solution, rebuild
+    K and verify it on the closed loop; back off further while it fails the check."""
     last = None
     for k, step in enumerate(BACKOFF_STEPS, start=1):
         gamma = gam_opt * (1 + step * margin)
         try:
-            # bounded by the scale of the optimal solution, the common margin of the
-            # projected LMIs and of [[R, I], [I, S]] is maximised at the relaxed bound
-            R, S, _ = projection_sdp(Pb, gamma=gamma, condition=True, bound=scale)
-            Ak, Bk, Ck, Dk = controller_from_xy(Pb, X=S, Y=R, gamma=gamma)
+            Ak, Bk, Ck, Dk = conditioned_controller(Pb, gamma, scale=scale)
         except DesignError as exc:
             last = str(exc)
             continue

@@ -162,17 +162,58 @@ def controller_from_variables(P, X, Y, Ah, Bh, Ch, Dh):
     return Ak, Bk, Ck, Dk
 
 
-def controller_from_xy(P, *, X, Y, gamma):
-    """Reconstruct an H∞ controller from fixed X, Y: an LMI in Â, B̂, Ĉ, D̂ only.
+def lyapunov_balance(P, R, S):
+    """Transform the states so that R and S (Y- and X-like solutions) become equal and
+    diagonal: with R = L L' and L'SL = U Σ² U', T = L U Σ^(-1/2) gives T⁻¹RT⁻ᵀ = T'ST = Σ.
 
     Parameters
     ----------
     P : GeneralizedPlant
-        The (balanced) plant.
-    X, Y : ndarray
-        S and R of the projection LMIs at the bound γ.
+        The plant.
+    R, S : ndarray
+        Positive definite solutions of the projection LMIs.
+
+    Returns
+    -------
+    tuple
+        (the transformed plant, x = T x~, and σ: the diagonal R and S become); P itself
+        and σ = 1 if R or S is not positive definite.
+    """
+    R, S = 0.5 * (R + R.T), 0.5 * (S + S.T)
+    n = R.shape[0]
+    try:
+        L = np.linalg.cholesky(R)
+    except np.linalg.LinAlgError:
+        return P, np.ones(n)
+    w, U = np.linalg.eigh(L.T @ S @ L)
+    if np.any(w <= 0):
+        return P, np.ones(n)
+    T = L @ U @ np.diag(w ** -0.25)
+    Ti = np.linalg.inv(T)
+    return replace(P, A=Ti @ P.A @ T, B1=Ti @ P.B1, B2=Ti @ P.B2, C1=P.C1 @ T,
+                   C2=P.C2 @ T), np.sqrt(w)
+
+
+def conditioned_controller(P, gamma, *, scale: float, bound_factor: float = 10.0,
+                           eps: float = 1e-6):
+    """H∞ controller at a bound from the change-of-variables LMI, well conditioned.
+
+    Maximises α with [[X, αI], [αI, Y]] ≥ 0 (α ≥ 1; larger α keeps I - XY away from
+    singularity) subject to the bounded-real LMI at γ and X, Y ≤ β I,
+    β = bound_factor × scale.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The (Lyapunov-balanced) plant.
     gamma : float
         The bound.
+    scale : float
+        The largest σ of ``lyapunov_balance`` (the solutions' scale).
+    bound_factor : float
+        β relative to the scale.
+    eps : float
+        Margin of the strict inequality.
 
     Returns
     -------
@@ -182,19 +223,17 @@ def controller_from_xy(P, *, X, Y, gamma):
     import cvxpy as cp
 
     n, nu, ny = P.order, len(P.u), len(P.y)
-    Ah = cp.Variable((n, n))
-    Bh = cp.Variable((n, ny))
-    Ch = cp.Variable((nu, n))
-    Dh = cp.Variable((nu, ny))
+    X = cp.Variable((n, n), symmetric=True)
+    Y = cp.Variable((n, n), symmetric=True)
+    Ah, Bh = cp.Variable((n, n)), cp.Variable((n, ny))
+    Ch, Dh = cp.Variable((nu, n)), cp.Variable((nu, ny))
+    alpha = cp.Variable()
     L = hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma)
-    t = cp.Variable()
-    size = L.shape[0]
-    # the largest margin, with the variables kept to the scale of the data
-    scale = 1e3 * (1 + np.linalg.norm(P.A) * max(np.linalg.norm(X), np.linalg.norm(Y)))
-    cons = [L << -t * np.eye(size),
-            cp.norm(cp.bmat([[Ah, Bh], [Ch, Dh]]), "fro") <= scale]
-    solve(cp.Problem(cp.Maximize(t), cons), "controller-reconstruction LMIs")
-    if t.value is None or t.value <= 0:
-        raise DesignError("the controller-reconstruction LMI has no strict solution at "
-                          "this bound; raise gamma_margin")
-    return controller_from_variables(P, X, Y, Ah.value, Bh.value, Ch.value, Dh.value)
+    coupling = cp.bmat([[X, alpha * np.eye(n)], [alpha * np.eye(n), Y]])
+    # after lyapunov_balance the solutions are ~ diag(σ), σ from 1 upwards
+    beta = bound_factor * max(1.0, scale)
+    cons = [L << -eps * np.eye(L.shape[0]), 0.5 * (coupling + coupling.T) >> 0,
+            alpha >= 1, X << beta * np.eye(n), Y << beta * np.eye(n)]
+    solve(cp.Problem(cp.Maximize(alpha), cons), "H∞ change-of-variables LMIs")
+    return controller_from_variables(P, X.value, Y.value, Ah.value, Bh.value, Ch.value,
+                                     Dh.value)

@@ -71,6 +71,13 @@ def build_plant(plant) -> Plant:
         inputs = _input_names(plant, F.shape[1])
         return Plant(A=A, B=B, states=states, inputs=inputs, M=M,
                      C=np.zeros((d, d)) if C is None else C, K=K, F=F)
+    if plant.generalized is not None:
+        g = plant.generalized
+        A, B = np.array(g.A, dtype=float), np.array(g.B2, dtype=float)
+        C2 = np.array(g.C2, dtype=float)
+        return Plant(A=A, B=B, states=tuple(f"x{i + 1}" for i in range(A.shape[0])),
+                     inputs=_input_names(plant, B.shape[1]), Cy=C2,
+                     outputs=tuple(f"y{i + 1}" for i in range(C2.shape[0])))
     ss = plant.state_space
     A, B = np.array(ss.A, dtype=float), np.array(ss.B, dtype=float)
     states = tuple(ss.states) if ss.states else tuple(f"x{i + 1}" for i in range(A.shape[0]))

@@ -172,3 +172,102 @@ def model_plots(result: RunResult) -> dict[str, bytes]:
     if result.reduced is not None and result.reduced.response_error is not None:
         files["reduction.png"] = _png(reduction_figure(result))
     return files
+
+
+def _output_feedback(result: RunResult) -> dict:
+    return {k: d for k, d in result.designs.items() if not hasattr(d, "cost")}
+
+
+def controller_bode_figure(result: RunResult):
+    """Bode plot of each output-feedback controller, channel by channel (Sivrioglu figs. 6
+    and 8)."""
+    import numpy as np
+
+    designs = _output_feedback(result)
+    f = np.logspace(0, 4, 500)
+    fig, (ax_m, ax_p) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for i, (kind, d) in enumerate(designs.items()):
+        K = d.controller
+        G = np.array([K.C @ np.linalg.solve(2j * np.pi * fk * np.eye(K.order) - K.A, K.B) + K.D
+                      for fk in f])
+        ls = ["-", "--", ":"][i % 3]
+        for a in range(G.shape[1]):
+            for b in range(G.shape[2]):
+                label = f"{kind} {K.outputs[a]} <- {K.inputs[b]}"
+                ax_m.loglog(f, np.abs(G[:, a, b]), ls, label=label)
+                ax_p.semilogx(f, np.degrees(np.unwrap(np.angle(G[:, a, b]))), ls)
+    ax_m.set_ylabel("|K| [output / input unit]")
+    ax_p.set_ylabel("phase [deg]")
+    ax_p.set_xlabel("frequency [Hz]")
+    for ax in (ax_m, ax_p):
+        ax.grid(True, which="both", alpha=0.3)
+    ax_m.legend(fontsize="x-small", ncol=2)
+    ax_m.set_title("controllers")
+    fig.tight_layout()
+    return fig
+
+
+def sigma_figure(result: RunResult):
+    """Largest singular value of the closed loop T_zw against each design's bound γ."""
+    import numpy as np
+
+    from .design.hinf import closed_loop
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    w = 2 * np.pi * np.logspace(-2, 4, 600)
+    for i, (kind, d) in enumerate(_output_feedback(result).items()):
+        cl = closed_loop(d.plant, d.controller)
+        resp = np.asarray(cl.frequency_response(w).complex)
+        resp = resp.reshape(cl.noutputs, cl.ninputs, -1)
+        sv = [np.linalg.norm(resp[:, :, k], 2) for k in range(resp.shape[2])]
+        ax.semilogx(w / (2 * np.pi), sv, color=f"C{i}", label=f"{kind}: σ̄(T_zw)")
+        ax.axhline(d.gamma_bound, color=f"C{i}", ls="--", lw=1,
+                   label=f"{kind}: bound γ = {d.gamma_bound:.4g}")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("σ̄(T_zw)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    return fig
+
+
+def impulse_figure(result: RunResult):
+    """Sensor response to a unit impulse of coil current at the first input, each design
+    closed around the full model when there is one (Sivrioglu figs. 7 and 11)."""
+    import control as ct
+    import numpy as np
+
+    from .cost import output_feedback_full_loop
+
+    designs = _output_feedback(result)
+    plant = result.full_plant if result.full_plant is not None else result.plant
+    fig, axes = plt.subplots(1, len(designs), figsize=(5 * len(designs), 4), squeeze=False,
+                             sharey=True)
+    for ax, (kind, d) in zip(axes[0], designs.items()):
+        K = d.controller
+        Acl = output_feedback_full_loop(K, plant)
+        nk = K.order
+        B = np.vstack([plant.B[:, :1], np.zeros((nk, 1))])
+        C = np.hstack([plant.Cy, np.zeros((plant.Cy.shape[0], nk))])
+        slowest = np.min(np.abs(np.linalg.eigvals(Acl).real))
+        t = np.linspace(0, min(5.0 / max(slowest, 1e-3), 0.1), 2000)
+        resp = ct.impulse_response(ct.ss(Acl, B, C, 0), t)
+        y = np.asarray(resp.outputs).reshape(C.shape[0], -1)
+        for j, name in enumerate(plant.outputs):
+            ax.plot(t * 1e3, y[j], label=name)
+        ax.set_title(f"{kind}: impulse at {plant.inputs[0]}")
+        ax.set_xlabel("time [ms]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+    axes[0][0].set_ylabel("sensor signal [V]")
+    fig.tight_layout()
+    return fig
+
+
+def design_plots(result: RunResult) -> dict[str, bytes]:
+    """PNG files of output-feedback designs: controller Bode, σ(T_zw), impulse response."""
+    if not _output_feedback(result):
+        return {}
+    return {"controller_bode.png": _png(controller_bode_figure(result)),
+            "sigma_tzw.png": _png(sigma_figure(result)),
+            "impulse.png": _png(impulse_figure(result))}

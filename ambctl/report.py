@@ -53,6 +53,44 @@ def evaluation_summary(ev: Evaluation) -> dict:
     }
 
 
+def _controller_matrices(K) -> dict:
+    return {"A": _matrix(K.A), "B": _matrix(K.B), "C": _matrix(K.C), "D": _matrix(K.D)}
+
+
+def hinf_summary(d) -> dict:
+    """An output-feedback (H∞, mixed H2/H∞) design as JSON-ready data."""
+    full = next((c for c in d.checks if c.name == "full_model_stable"), None)
+    poles = d.poles[np.lexsort((d.poles.imag, d.poles.real))]
+    return {
+        "controller": {"type": d.kind, "method": d.method, "order": d.controller.order,
+                       "inputs": list(d.controller.inputs),
+                       "outputs": list(d.controller.outputs),
+                       "convention": "u = K(s) y, lower LFT (as hinfsyn); y = r - sensors",
+                       **_controller_matrices(d.controller)},
+        "hinf": {"gamma": d.gamma_achieved, "gamma_bound": d.gamma_bound,
+                 "gamma_optimal": d.gamma_optimal, "gamma_riccati": d.gamma_riccati},
+        "h2": {"norm": d.h2_norm, "bound": d.h2_bound},
+        "closed_loop": {"poles": _poles(poles),
+                        "stable": next(c.passed for c in d.checks
+                                       if c.name == "closed_loop_stable"),
+                        "max_real_part": float(np.max(d.poles.real))},
+        "full_model": None if full is None else {"stable": full.passed,
+                                                  "detail": full.detail},
+        "cost": None,
+        "checks": [{"name": c.name, "passed": c.passed, "detail": c.detail}
+                   for c in d.checks],
+        "notes": list(d.notes),
+        "timings_s": dict(d.timings),
+        "generalized_plant": {"order": d.plant.order, "w": list(d.plant.w),
+                              "u": list(d.plant.u), "z": list(d.plant.z),
+                              "y": list(d.plant.y)},
+    }
+
+
+def _summary(ev) -> dict:
+    return evaluation_summary(ev) if hasattr(ev, "cost") else hinf_summary(ev)
+
+
 def design_summary(result: RunResult, *, source: str | None = None) -> dict:
     """The content of ``design.json``.
 
@@ -66,10 +104,11 @@ def design_summary(result: RunResult, *, source: str | None = None) -> dict:
            "status": "ok" if result.passed else "failed", "failures": result.failures,
            "plant": {"states": list(plant.states), "inputs": list(plant.inputs),
                      "open_loop_poles": _poles(np.linalg.eigvals(plant.A))},
-           "weights": {"Q": _matrix(w.Q), "R": _matrix(w.R),
-                       "S": None if w.S is None else _matrix(w.S)}}
-    out.update(evaluation_summary(result.main))
-    out["compare"] = {k: evaluation_summary(ev) for k, ev in result.designs.items()
+           "weights": None if w is None else {
+               "Q": _matrix(w.Q), "R": _matrix(w.R),
+               "S": None if w.S is None else _matrix(w.S)}}
+    out.update(_summary(result.main))
+    out["compare"] = {k: _summary(ev) for k, ev in result.designs.items()
                       if k != result.config.controller.type}
     if result.rotor is not None:
         out["full_model"] = {
@@ -80,7 +119,8 @@ def design_summary(result: RunResult, *, source: str | None = None) -> dict:
                     result.reduced.projection is not None else
                     "balanced-truncation states are not measurable on the full model: "
                     "state feedback on them cannot be checked there"}
-    out["timings_s"] = dict(result.timings)
+    out["timings_s"] = {**dict(result.timings), **{f"design.{k}": v for k, v in
+                                                   out.get("timings_s", {}).items()}}
     return out
 
 
@@ -126,11 +166,16 @@ def response_csv(sim: SimResult, result: RunResult) -> bytes:
 
 
 def gain_files(result: RunResult) -> dict[str, bytes]:
-    """``gains.npz`` and ``gains.mat``: G_<type> and the state names of each design."""
+    """``gains.npz`` and ``gains.mat``: G_<type> and the state names of each state-feedback
+    design; <type>_A, _B, _C, _D of each output-feedback controller."""
     from scipy.io import savemat
 
     arrays = {}
     for kind, ev in result.designs.items():
+        if not hasattr(ev, "cost"):
+            for key, value in _controller_matrices(ev.controller).items():
+                arrays[f"{kind}_{key}"] = np.asarray(value)
+            continue
         arrays[f"G_{kind}"] = np.asarray(ev.controller.gain)
         arrays[f"states_{kind}"] = np.array(ev.controller.states, dtype=object)
     npz, mat = io.BytesIO(), io.BytesIO()
@@ -217,6 +262,9 @@ def output_files(result: RunResult, *, source: str | None = None,
     if not result.passed:
         return files
     files.update(gain_files(result))
+    if plots:
+        from .plots import design_plots
+        files.update(design_plots(result))
     for kind, sim in result.simulations.items():
         files[f"response_{kind}.csv"] = response_csv(sim, result)
     if plots and result.simulations:
@@ -274,6 +322,16 @@ def text_summary(result: RunResult) -> str:
     lines += [f"{'controller':<10} {'stable':<7} {'max Re(pole) [1/s]':>19} {'J (eq. 7)':>13}"
              f" {'J_sim':>13} {'horizon needed [s]':>19}"]
     for kind, ev in result.designs.items():
+        if not hasattr(ev, "cost"):
+            full = next((c for c in ev.checks if c.name == "full_model_stable"), None)
+            lines.append(f"{kind:<10} {'yes' if ev.checks[0].passed else 'NO':<7} "
+                         f"{float(np.max(ev.poles.real)):19.4g}  γ = {ev.gamma_achieved:.5g}"
+                         f" (bound {ev.gamma_bound:.5g}, LMI optimum {ev.gamma_optimal:.5g}"
+                         + (f", Riccati {ev.gamma_riccati:.5g}" if ev.gamma_riccati else "")
+                         + f"), H2 = {ev.h2_norm:.5g}, order {ev.controller.order}"
+                         + (f"; full model {'stable' if full.passed else 'UNSTABLE'}"
+                            if full else ""))
+            continue
         poles = ev.controller.closed_loop.poles
         stable = next(c.passed for c in ev.checks if c.name == "closed_loop_stable")
         J = f"{ev.cost.J:13.6g}" if ev.cost is not None else f"{'-':>13}"

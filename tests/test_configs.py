@@ -27,6 +27,12 @@ def test_shipped_config_runs_and_matches_golden(path):
     assert set(golden["designs"]) == set(result.designs)
     for kind, ref in golden["designs"].items():
         ev = result.designs[kind]
+        if "gamma_achieved" in ref:
+            # SDP solutions are not reproducible to many digits across machines: 1e-3
+            assert ev.controller.order == ref["order"]
+            assert ev.gamma_optimal == pytest.approx(ref["gamma_optimal"], rel=1e-3)
+            assert ev.gamma_achieved == pytest.approx(ref["gamma_achieved"], rel=1e-3)
+            continue
         # regression tolerance: solver rounding across BLAS builds, not physics
         np.testing.assert_allclose(ev.controller.gain, ref["gain"], rtol=1e-7, atol=1e-10)
         assert ev.cost.J == pytest.approx(ref["J"], rel=1e-7)

@@ -24,7 +24,8 @@ import numpy as np
 from ..errors import DesignError
 from .generalized import GeneralizedPlant, check_assumptions
 from .hinf import HinfDesign, OutputController, evaluate, projection_sdp
-from .lmi_tools import balance, controller_from_variables, hinf_lmi, solve
+from .lmi_tools import (balance, controller_from_variables, hinf_lmi, lyapunov_balance,
+                        solve)
 
 
 def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: float = 1.2,
@@ -58,13 +59,16 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
     z2 = list(range(len(P.z))) if h2_z is None else list(h2_z)
     timings: dict[str, float] = {}
     notes = []
-    Pb, _ = balance(P)
     t0 = time.perf_counter()
-    gam_opt = None
+    Pb, _ = balance(P)
+    R0, S0, gam_opt = projection_sdp(Pb)
+    Pb, sigma = lyapunov_balance(Pb, R0, S0)     # as for H∞ (see hinf.py)
     if gamma is None:
         _, _, gam_opt = projection_sdp(Pb)
         gamma = gamma_factor * gam_opt
         notes.append(f"H∞ bound = {gamma_factor:g} × the optimal γ {gam_opt:.6g}")
+    else:
+        gam_opt = None
     timings["solve_gamma"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     trace_opt, Xo, Yo = _mixed_sdp(Pb, gamma, w2, z2, hinf_w, hinf_z)
@@ -72,8 +76,8 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
     # as for H∞: at the optimum I - XY is nearly singular, so relax the H2 bound and
     # re-solve for the largest common margin with X and Y bounded, then rebuild and verify
     t0 = time.perf_counter()
-    scale = max(1.0, float(np.max(np.linalg.eigvalsh(Xo))),
-                float(np.max(np.linalg.eigvalsh(Yo))))
+    scale = 10.0 * max(1.0, float(np.max(sigma)), float(np.max(np.linalg.eigvalsh(Xo))),
+                       float(np.max(np.linalg.eigvalsh(Yo))))
     last = None
     for step in (0.02, 0.05, 0.1, 0.25, 0.5):
         try:
@@ -113,7 +117,8 @@ def _mixed_sdp(Pb, gamma, w2, z2, hinf_w, hinf_z, *, trace_bound=None, bound=Non
     Ah, Bh = cp.Variable((n, n)), cp.Variable((n, ny))
     Ch, Dh = cp.Variable((nu, n)), cp.Variable((nu, ny))
     W = cp.Variable((len(z2), len(z2)), symmetric=True)
-    t = cp.Variable() if trace_bound is not None else 1e-7
+    eps = 1e-7
+    alpha = cp.Variable() if trace_bound is not None else None
     Linf = hinf_lmi(Pb, X, Y, Ah, Bh, Ch, Dh, gamma, w=hinf_w, z=hinf_z, form="mixed")
     A, B2, C2 = Pb.A, Pb.B2, Pb.C2
     B1, D21 = Pb.B1[:, w2], Pb.D21[:, w2]
@@ -128,13 +133,16 @@ def _mixed_sdp(Pb, gamma, w2, z2, hinf_w, hinf_z, *, trace_bound=None, bound=Non
     Cc = cp.hstack([C1 @ Y + D12 @ Ch, C1 + D12 @ Dh @ C2])
     coupling = cp.bmat([[Y, np.eye(n)], [np.eye(n), X]])
     G2 = cp.bmat([[W, Cc], [Cc.T, coupling]])
-    cons = [Linf << -t * np.eye(Linf.shape[0]),
-            0.5 * (L2 + L2.T) << -t * np.eye(L2.shape[0]),
-            0.5 * (G2 + G2.T) >> t * np.eye(G2.shape[0]),
+    cons = [Linf << -eps * np.eye(Linf.shape[0]),
+            0.5 * (L2 + L2.T) << -eps * np.eye(L2.shape[0]),
+            0.5 * (G2 + G2.T) >> eps * np.eye(G2.shape[0]),
             D11 + D12 @ Dh @ D21 == 0]
     if trace_bound is not None:
-        cons += [cp.trace(W) <= trace_bound, X << bound * np.eye(n), Y << bound * np.eye(n)]
-        solve(cp.Problem(cp.Maximize(t), cons), "mixed H2/H∞ LMIs (conditioning)")
+        # push I - XY away from singularity: [[X, αI], [αI, Y]] >= 0, α maximised
+        far = cp.bmat([[X, alpha * np.eye(n)], [alpha * np.eye(n), Y]])
+        cons += [cp.trace(W) <= trace_bound, X << bound * np.eye(n), Y << bound * np.eye(n),
+                 0.5 * (far + far.T) >> 0, alpha >= 1]
+        solve(cp.Problem(cp.Maximize(alpha), cons), "mixed H2/H∞ LMIs (conditioning)")
     else:
         solve(cp.Problem(cp.Minimize(cp.trace(W)), cons), "mixed H2/H∞ LMIs")
     if full:

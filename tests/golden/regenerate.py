@@ -25,6 +25,11 @@ def golden(config_path: Path) -> dict:
         out["reduction_response_error"] = result.reduced.response_error
     out["designs"] = {}
     for kind, ev in result.designs.items():
+        if not hasattr(ev, "cost"):               # an output-feedback (H∞) design
+            out["designs"][kind] = {"gamma_achieved": ev.gamma_achieved,
+                                    "gamma_optimal": ev.gamma_optimal,
+                                    "h2_norm": ev.h2_norm, "order": ev.controller.order}
+            continue
         poles = ev.controller.closed_loop.poles
         out["designs"][kind] = {"gain": ev.controller.gain.tolist(),
                      "J": None if ev.cost is None else ev.cost.J,

@@ -50,6 +50,8 @@ def evaluation_summary(ev: Evaluation) -> dict:
         "cost": cost,
         "checks": [{"name": c.name, "passed": c.passed, "detail": c.detail}
                    for c in ev.checks],
+        "full_model": next(({"stable": c.passed, "detail": c.detail} for c in ev.checks
+                            if c.name == "full_model_stable"), None),
     }
 
 
@@ -111,7 +113,7 @@ def design_summary(result: RunResult, *, source: str | None = None) -> dict:
     out["compare"] = {k: _summary(ev) for k, ev in result.designs.items()
                       if k != result.config.controller.type}
     if result.rotor is not None:
-        out["full_model"] = {
+        out["full_model"] = {**(out.get("full_model") or {}),
             "checked": result.reduced is None or result.reduced.projection is not None,
             "states": result.full_plant.n_states,
             "note": "each design's check full_model_stable closes the loop on the full "

@@ -57,7 +57,7 @@ def balance(P):
                    B2=P.B2 / d[:, None], C1=P.C1 * d[None, :], C2=P.C2 * d[None, :]), d
 
 
-def solve(problem, what: str) -> None:
+def solve(problem, what: str, solvers=SOLVERS) -> None:
     """Solve a cvxpy problem with CLARABEL, then SCS; raise DesignError if infeasible.
 
     Parameters
@@ -66,11 +66,13 @@ def solve(problem, what: str) -> None:
         The SDP.
     what : str
         What it is, for messages.
+    solvers : sequence of str
+        Solvers to try in turn.
     """
     import cvxpy as cp
 
     last = None
-    for solver in SOLVERS:
+    for solver in solvers:
         try:
             with warnings.catch_warnings():
                 # an inaccurate solution is judged by the recomputed closed loop

@@ -76,8 +76,7 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
     # as for H∞: at the optimum I - XY is nearly singular, so relax the H2 bound and
     # re-solve for the largest common margin with X and Y bounded, then rebuild and verify
     t0 = time.perf_counter()
-    scale = 10.0 * max(1.0, float(np.max(sigma)), float(np.max(np.linalg.eigvalsh(Xo))),
-                       float(np.max(np.linalg.eigvalsh(Yo))))
+    scale = 10.0 * max(1.0, float(np.max(sigma)))
     last = None
     for step in (0.02, 0.05, 0.1, 0.25, 0.5):
         try:
@@ -142,7 +141,10 @@ def _mixed_sdp(Pb, gamma, w2, z2, hinf_w, hinf_z, *, trace_bound=None, bound=Non
         far = cp.bmat([[X, alpha * np.eye(n)], [alpha * np.eye(n), Y]])
         cons += [cp.trace(W) <= trace_bound, X << bound * np.eye(n), Y << bound * np.eye(n),
                  0.5 * (far + far.T) >> 0, alpha >= 1]
-        solve(cp.Problem(cp.Maximize(alpha), cons), "mixed H2/H∞ LMIs (conditioning)")
+        # CLARABEL only: SCS takes tens of seconds here, and the next back-off step is
+        # cheaper than a slow solve
+        solve(cp.Problem(cp.Maximize(alpha), cons), "mixed H2/H∞ LMIs (conditioning)",
+              solvers=("CLARABEL",))
     else:
         solve(cp.Problem(cp.Minimize(cp.trace(W)), cons), "mixed H2/H∞ LMIs")
     if full:

@@ -1,0 +1,161 @@
+"""H∞ and mixed H2/H∞ output feedback: LMI against Riccati, bounds, assumptions, errors.
+
+Sources: Gahinet & Apkarian (1994) for the projection LMIs; Scherer, Gahinet & Chilali
+(1997) for the mixed design, whose H2 norm at a bound cannot exceed that of any other
+controller meeting the bound with the same Lyapunov structure, here the pure H∞ one.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from ambctl.cli import app
+from ambctl.design.generalized import check_assumptions, from_matrices
+from ambctl.design.hinf import closed_loop, h2_norm, hinf, hinf_norm
+from ambctl.design.mixed import h2hinf
+from ambctl.errors import DesignError
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def random_plant(seed: int, n: int = 4):
+    rng = np.random.default_rng(seed)
+    return from_matrices(dict(
+        A=rng.normal(size=(n, n)), B1=rng.normal(size=(n, 2)), B2=rng.normal(size=(n, 1)),
+        C1=rng.normal(size=(2, n)), C2=rng.normal(size=(1, n)), D11=np.zeros((2, 2)),
+        D12=np.array([[0.0], [1.0]]), D21=np.array([[0.0, 1.0]])))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_lmi_gamma_within_one_percent_of_riccati(seed):
+    d = hinf(random_plant(seed), method="lmi")
+    assert d.gamma_riccati is not None
+    assert d.gamma_optimal == pytest.approx(d.gamma_riccati, rel=0.01)
+    assert d.gamma_optimal >= d.gamma_riccati * (1 - 1e-4)     # no better than optimal
+    assert d.passed, d.checks
+    # recomputed from the closed loop, independently of the solver
+    cl = closed_loop(d.plant, d.controller)
+    assert hinf_norm(cl) == pytest.approx(d.gamma_achieved, rel=1e-6)
+    assert d.gamma_achieved <= d.gamma_bound * (1 + 1e-3)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_mixed_h2_not_above_pure_hinf_at_the_same_bound(seed):
+    P = random_plant(seed)
+    gamma = 1.2 * hinf(P, baseline=False).gamma_optimal
+    pure = hinf(P, baseline=False, gamma_margin=gamma / hinf(P, baseline=False)
+                .gamma_optimal - 1)
+    mixed = h2hinf(P, gamma=gamma, h2_z=[0])       # z1 has no feedthrough from u
+    h2_pure = h2_norm(closed_loop(P, pure.controller)[[0], [0, 1]])
+    assert mixed.passed, mixed.checks
+    assert mixed.gamma_achieved <= gamma * (1 + 1e-3)
+    assert mixed.h2_norm <= h2_pure * (1 + 1e-3)
+    assert mixed.h2_norm <= mixed.h2_bound * (1 + 1e-3)
+
+
+def test_infeasible_bound_is_a_named_error():
+    P = random_plant(0)
+    gamma = 0.5 * hinf(P, baseline=False).gamma_optimal
+    with pytest.raises(DesignError, match="infeasible"):
+        h2hinf(P, gamma=gamma)
+
+
+def test_violated_assumptions_are_named():
+    P = random_plant(0)
+    A = np.diag([1.0, -1.0, -2.0, -3.0])            # one unstable mode
+    B2 = np.array([[0.0], [1.0], [1.0], [1.0]])     # that u cannot reach
+    C2 = np.array([[0.0, 1.0, 1.0, 1.0]])           # nor y see
+    bad = from_matrices(dict(A=A, B1=P.B1, B2=B2, C1=P.C1, C2=C2, D12=P.D12, D21=P.D21))
+    problems = check_assumptions(bad, "lmi")
+    assert any("stabilisability of (A, B2)" in p for p in problems)
+    assert any("detectability of (C2, A)" in p for p in problems)
+    with pytest.raises(DesignError, match="stabilisability of \\(A, B2\\)"):
+        hinf(bad)
+
+
+def test_singular_plant_lmi_works_and_riccati_is_skipped_with_a_note():
+    P = random_plant(1)
+    singular = from_matrices(dict(A=P.A, B1=P.B1, B2=P.B2, C1=P.C1, C2=P.C2,
+                                  D12=np.zeros((2, 1)), D21=P.D21))
+    assert any("full column rank of D12" in p for p in check_assumptions(singular, "riccati"))
+    with pytest.raises(DesignError, match="full column rank of D12"):
+        hinf(singular, method="riccati")
+    d = hinf(singular, method="lmi")
+    assert d.gamma_riccati is None
+    assert any("Riccati baseline skipped" in n for n in d.notes)
+    assert d.passed, d.checks
+
+
+def test_spindle_hinf_lmi_against_riccati_and_on_the_full_model(tmp_path):
+    out = tmp_path / "hinf"
+    res = CliRunner().invoke(app, ["design", str(CONFIGS / "sivrioglu_hinf.yaml"),
+                                   "--out", str(out)])
+    assert res.exit_code == 0, res.stderr
+    d = json.loads((out / "design.json").read_text())
+    c = d["controller"]
+    assert c["type"] == "hinf" and c["order"] == 8                 # order-8 as the paper
+    assert np.array(c["A"]).shape == (8, 8) and np.array(c["B"]).shape == (8, 2)
+    h = d["hinf"]
+    assert h["gamma_optimal"] == pytest.approx(h["gamma_riccati"], rel=0.01)
+    assert h["gamma"] <= h["gamma_bound"] * (1 + 1e-3)
+    assert d["closed_loop"]["stable"] and d["full_model"]["stable"]
+    npz = np.load(out / "gains.npz")
+    np.testing.assert_allclose(npz["hinf_A"], c["A"])
+    for png in ("controller_bode.png", "sigma_tzw.png", "impulse.png"):
+        assert (out / png).read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.slow
+def test_spindle_mixed_design_side_by_side(tmp_path):
+    out = tmp_path / "mixed"
+    res = CliRunner().invoke(app, ["design", str(CONFIGS / "sivrioglu_h2hinf.yaml"),
+                                   "--out", str(out)])
+    assert res.exit_code == 0, res.stderr
+    d = json.loads((out / "design.json").read_text())
+    assert d["controller"]["type"] == "h2hinf" and d["controller"]["order"] == 8
+    assert d["hinf"]["gamma"] <= d["hinf"]["gamma_bound"] * (1 + 1e-3)
+    assert d["h2"]["norm"] <= d["h2"]["bound"] * (1 + 1e-3)
+    assert d["full_model"]["stable"] and d["compare"]["hinf"]["full_model"]["stable"]
+
+
+def write(tmp_path, data):
+    path = tmp_path / "g.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def generalized_config(P, **controller):
+    return {"plant": {"generalized": {k: np.asarray(getattr(P, k)).tolist()
+                                      for k in ("A", "B1", "B2", "C1", "C2", "D11", "D12",
+                                                "D21", "D22")}},
+            "weights": {}, "controller": {"type": "hinf", **controller}}
+
+
+def test_generalized_plant_from_yaml(tmp_path):
+    P = random_plant(3)
+    res = CliRunner().invoke(app, ["design", str(write(tmp_path, generalized_config(P))),
+                                   "--out", str(tmp_path / "o"), "--json"])
+    assert res.exit_code == 0, res.stderr
+    d = json.loads(res.stdout)["design"]
+    assert d["hinf"]["gamma_optimal"] == pytest.approx(d["hinf"]["gamma_riccati"], rel=0.01)
+
+
+def test_generalized_plant_bad_shape_and_violated_assumption_exit_2(tmp_path):
+    P = random_plant(3)
+    cfg = generalized_config(P)
+    cfg["plant"]["generalized"]["D12"] = [[0.0, 1.0]]
+    res = CliRunner().invoke(app, ["design", str(write(tmp_path, cfg)),
+                                   "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2 and "plant.generalized.D12: expected a 2x1 matrix" in res.stderr
+    cfg = generalized_config(P, method="riccati")
+    cfg["plant"]["generalized"]["D12"] = [[0.0], [0.0]]
+    res = CliRunner().invoke(app, ["design", str(write(tmp_path, cfg)),
+                                   "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2 and "full column rank of D12" in res.stderr
+    assert not (tmp_path / "o").exists()

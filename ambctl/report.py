@@ -321,8 +321,10 @@ def text_summary(result: RunResult) -> str:
                         if err is not None else "n/a (no sensors or inputs)"))
     if not result.designs:
         return "\n".join(lines)
-    lines += [f"{'controller':<10} {'stable':<7} {'max Re(pole) [1/s]':>19} {'J (eq. 7)':>13}"
-             f" {'J_sim':>13} {'horizon needed [s]':>19}"]
+    header = f"{'controller':<10} {'stable':<7} {'max Re(pole) [1/s]':>19}"
+    if any(hasattr(ev, "cost") for ev in result.designs.values()):
+        header += f" {'J (eq. 7)':>13} {'J_sim':>13} {'horizon needed [s]':>19}"
+    lines.append(header)
     for kind, ev in result.designs.items():
         if not hasattr(ev, "cost"):
             full = next((c for c in ev.checks if c.name == "full_model_stable"), None)

@@ -10,7 +10,8 @@ from numpydoc.validate import validate
 
 MODULES = ["ambctl.config", "ambctl.config.checks", "ambctl.model.plant",
            "ambctl.model.elements", "ambctl.model.rotor", "ambctl.model.modes",
-           "ambctl.model.magnets", "ambctl.reduce", "ambctl.design", "ambctl.design.lqr",
+           "ambctl.model.magnets", "ambctl.reduce", "ambctl.design.generalized",
+           "ambctl.design.hinf", "ambctl.design.mixed", "ambctl.design.lmi_tools", "ambctl.design", "ambctl.design.lqr",
            "ambctl.design.weights", "ambctl.cost", "ambctl.simulate", "ambctl.pipeline"]
 # GL08: no docstring; PR01: a parameter not documented; PR02: a documented parameter that
 # does not exist; SS01: no summary.

@@ -198,12 +198,36 @@ def projection_sdp(P: GeneralizedPlant, *, gamma: float | None = None,
 
 
 def closed_loop(P: GeneralizedPlant, K: OutputController):
-    """The lower LFT of P and K: T_zw as a python-control StateSpace."""
+    """The closed loop T_zw, the lower LFT of P and K.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The plant.
+    K : OutputController
+        The controller, u = K y.
+
+    Returns
+    -------
+    control.StateSpace
+        From w to z.
+    """
     return P.statespace().lft(K.statespace(), nu=len(P.u), ny=len(P.y))
 
 
 def hinf_norm(sys) -> float:
-    """‖sys‖∞ (python-control ``norm``, SLICOT AB13DD); inf when unstable."""
+    """The H∞ norm, recomputed (python-control ``norm``, SLICOT AB13DD).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        A closed loop.
+
+    Returns
+    -------
+    float
+        ‖sys‖∞; inf when unstable.
+    """
     import control as ct
 
     if np.any(np.linalg.eigvals(sys.A).real >= 0):
@@ -212,7 +236,18 @@ def hinf_norm(sys) -> float:
 
 
 def h2_norm(sys) -> float:
-    """‖sys‖₂; inf with a direct feedthrough or when unstable."""
+    """The H2 norm (python-control ``norm``).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        A closed loop.
+
+    Returns
+    -------
+    float
+        ‖sys‖₂; inf with a direct feedthrough (above 1e-9 relative) or when unstable.
+    """
     import control as ct
 
     if np.any(np.linalg.eigvals(sys.A).real >= 0):

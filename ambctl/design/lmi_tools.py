@@ -82,7 +82,8 @@ def solve(problem, what: str, solvers=SOLVERS) -> None:
             last = f"{solver}: {exc}"
             continue
         if DEBUG:
-            print(f"[lmi] {what}: {solver} {problem.status} {problem.value}")
+            print(f"[lmi] {what}: {solver} {problem.status} {problem.value} compile "
+                  f"{problem.compilation_time} solve {problem.solver_stats.solve_time}")
         # an inaccurate optimum is accepted: every result is verified downstream on the
         # recomputed closed loop
         if problem.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and \
@@ -113,6 +114,8 @@ def hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
         The bound.
     w, z : list of int, optional
         The channel (rows of w and z); all when omitted.
+    form : str
+        ``symmetric`` or ``mixed`` (see above).
 
     Returns
     -------
@@ -144,6 +147,13 @@ def controller_from_variables(P, X, Y, Ah, Bh, Ch, Dh):
     """The controller (A_K, B_K, C_K, D_K) from the change of variables.
 
     U V' = I - XY is split by an SVD into equally scaled factors.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The (balanced) plant the variables belong to.
+    X, Y, Ah, Bh, Ch, Dh : ndarray
+        The solved variables (see the module docstring).
 
     Returns
     -------

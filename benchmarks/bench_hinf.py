@@ -1,0 +1,87 @@
+"""LMI H∞ synthesis time (compile + solve + reconstruction) beside the Riccati design
+(python-control ``hinfsyn``, SLICOT) in the same run, for the order-8 spindle plant and
+for rotor plants of order 20 and 40 (a planar AMB rotor, modal truncation to 8 and 18
+modes, plus the same W1 and W2: 2 + 2 weight states).
+
+Goals (issue 4): under 0.5 s at order 8, under 3 s at order 20, a correct design at 40.
+"Correct": stable closed loop, the recomputed H∞ norm within the bound, and the LMI
+optimum within 1 % of the Riccati γ. BLAS pinned to one thread (threadpoolctl);
+medians of REPEAT runs.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from ambctl.config import load
+from ambctl.config.sections import RotorSection
+from ambctl.design.hinf import hinf
+from ambctl.model.rotor import build_rotor
+from ambctl.pipeline import generalized_plant, run
+from ambctl.reduce import reduce
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+REPEAT = 3
+
+ROTOR = {"planar": True, "shaft": [{"length": 0.6, "diameter": 0.05, "elements": 30}],
+         "discs": [{"at": 0.4, "diameter": 0.2, "thickness": 0.03}],
+         "bearings": [{"name": "A", "at": 0.06, "k_i": 150.0, "k_s": -3.0e5},
+                      {"name": "B", "at": 0.54, "k_i": 150.0, "k_s": -3.0e5}],
+         "sensors": [{"name": "A", "at": 0.06, "gain": 1.0e4},
+                     {"name": "B", "at": 0.54, "gain": 1.0e4}],
+         "damping": {"modal": 0.005}}
+
+
+def rotor_plant(modes: int):
+    cfg = load(ROOT / "configs" / "sivrioglu_hinf.yaml")
+    red = reduce(build_rotor(RotorSection.model_validate(ROTOR)), method="modal",
+                 modes=modes)
+    return generalized_plant(cfg, red.plant)
+
+
+def case(name, P, goal):
+    import control as ct
+
+    lmi, ric = [], []
+    for _ in range(REPEAT):
+        t0 = time.perf_counter()
+        d = hinf(P, method="lmi", baseline=False)
+        lmi.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        _, _, gam_ric, _ = ct.hinfsyn(P.statespace(), len(P.y), len(P.u))
+        ric.append(time.perf_counter() - t0)
+    correct = bool(d.passed and abs(d.gamma_optimal / gam_ric - 1) < 0.01)
+    res = {"benchmark": name, "order": P.order, "repeat": REPEAT,
+           "lmi_median_s": statistics.median(lmi), "riccati_median_s": statistics.median(ric),
+           "ratio_lmi_over_riccati": statistics.median(lmi) / statistics.median(ric),
+           "gamma_lmi_optimum": d.gamma_optimal, "gamma_riccati": float(gam_ric),
+           "gamma_achieved": d.gamma_achieved, "gamma_bound": d.gamma_bound,
+           "correct": correct, "goal_s": goal,
+           "meets_goal": correct and (goal is None or statistics.median(lmi) < goal),
+           "lmi_step_timings_s": d.timings, "lmi_all_s": lmi, "riccati_all_s": ric}
+    print(f"{name}: order {P.order}, LMI {res['lmi_median_s']:.3f} s, Riccati "
+          f"{res['riccati_median_s']:.3f} s, γ {d.gamma_optimal:.5g} vs {gam_ric:.5g}, "
+          f"correct {correct}")
+    return res
+
+
+def main() -> None:
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    cfg = load(ROOT / "configs" / "sivrioglu_hinf.yaml")
+    spindle = generalized_plant(cfg, run(cfg, until="reduce").plant)
+    with threadpool_limits(limits=1, user_api="blas"):
+        results = [case("spindle_order8", spindle, 0.5),
+                   case("rotor_order20", rotor_plant(8), 3.0),
+                   case("rotor_order40", rotor_plant(18), None)]
+    (RESULTS / "hinf.json").write_text(json.dumps(results, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -5,7 +5,8 @@ modes, plus the same W1 and W2: 2 + 2 weight states).
 
 Goals (issue 4): under 0.5 s at order 8, under 3 s at order 20, a correct design at 40.
 "Correct": stable closed loop, the recomputed H∞ norm within the bound, and the LMI
-optimum within 1 % of the Riccati γ. BLAS pinned to one thread (threadpoolctl);
+optimum within 1 % of the Riccati γ (the Riccati design runs in a child process with a
+60 s limit: at order 40 SLICOT did not return within minutes here). Order 40 is run once. BLAS pinned to one thread (threadpoolctl);
 medians of REPEAT runs.
 """
 
@@ -21,7 +22,7 @@ from threadpoolctl import threadpool_limits
 
 from ambctl.config import load
 from ambctl.config.sections import RotorSection
-from ambctl.design.hinf import hinf
+from ambctl.design.hinf import hinf, riccati_baseline
 from ambctl.model.rotor import build_rotor
 from ambctl.pipeline import generalized_plant, run
 from ambctl.reduce import reduce
@@ -46,29 +47,30 @@ def rotor_plant(modes: int):
     return generalized_plant(cfg, red.plant)
 
 
-def case(name, P, goal):
-    import control as ct
-
+def case(name, P, goal, repeat=REPEAT):
     lmi, ric = [], []
-    for _ in range(REPEAT):
+    for _ in range(repeat):
         t0 = time.perf_counter()
         d = hinf(P, method="lmi", baseline=False)
         lmi.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        _, _, gam_ric, _ = ct.hinfsyn(P.statespace(), len(P.y), len(P.u))
+        # in a child process with a time limit: SLICOT may never return (order 40 here)
+        _, gam_ric, note = riccati_baseline(P)
         ric.append(time.perf_counter() - t0)
-    correct = bool(d.passed and abs(d.gamma_optimal / gam_ric - 1) < 0.01)
+    correct = bool(d.passed and gam_ric is not None
+                   and abs(d.gamma_optimal / gam_ric - 1) < 0.01)
     res = {"benchmark": name, "order": P.order, "repeat": REPEAT,
            "lmi_median_s": statistics.median(lmi), "riccati_median_s": statistics.median(ric),
            "ratio_lmi_over_riccati": statistics.median(lmi) / statistics.median(ric),
-           "gamma_lmi_optimum": d.gamma_optimal, "gamma_riccati": float(gam_ric),
+           "gamma_lmi_optimum": d.gamma_optimal, "gamma_riccati": gam_ric,
+           "riccati_note": note,
            "gamma_achieved": d.gamma_achieved, "gamma_bound": d.gamma_bound,
            "correct": correct, "goal_s": goal,
            "meets_goal": correct and (goal is None or statistics.median(lmi) < goal),
            "lmi_step_timings_s": d.timings, "lmi_all_s": lmi, "riccati_all_s": ric}
     print(f"{name}: order {P.order}, LMI {res['lmi_median_s']:.3f} s, Riccati "
-          f"{res['riccati_median_s']:.3f} s, γ {d.gamma_optimal:.5g} vs {gam_ric:.5g}, "
-          f"correct {correct}")
+          f"{res['riccati_median_s']:.3f} s, γ {d.gamma_optimal:.5g} vs {gam_ric}, "
+          f"correct {correct} {note}")
     return res
 
 
@@ -79,7 +81,7 @@ def main() -> None:
     with threadpool_limits(limits=1, user_api="blas"):
         results = [case("spindle_order8", spindle, 0.5),
                    case("rotor_order20", rotor_plant(8), 3.0),
-                   case("rotor_order40", rotor_plant(18), None)]
+                   case("rotor_order40", rotor_plant(18), None, repeat=1)]
     (RESULTS / "hinf.json").write_text(json.dumps(results, indent=2) + "\n")
 
 

@@ -159,3 +159,13 @@ def test_generalized_plant_bad_shape_and_violated_assumption_exit_2(tmp_path):
                                    "--out", str(tmp_path / "o")])
     assert res.exit_code == 2 and "full column rank of D12" in res.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_infeasible_bound_through_the_command_exits_1(tmp_path):
+    out = tmp_path / "o"
+    res = CliRunner().invoke(app, ["design", str(CONFIGS / "sivrioglu_h2hinf.yaml"),
+                                   "--out", str(out), "--set", "controller.gamma=0.5",
+                                   "--set", "controller.compare=[]"])
+    assert res.exit_code == 1
+    assert "infeasible" in res.stderr and "Traceback" not in res.stderr
+    assert not (out / "gains.npz").exists()

@@ -29,6 +29,9 @@ import scipy.linalg as sla
 from ..errors import DesignError
 
 SOLVERS = ("CLARABEL", "SCS")
+#: options per solver (none: capping CLARABEL's iterations at 60 made order-20 designs
+#: no faster and their γ 0.5 % worse, measured)
+SOLVER_OPTIONS: dict[str, dict] = {}
 DEBUG = False
 
 
@@ -77,7 +80,7 @@ def solve(problem, what: str, solvers=SOLVERS) -> None:
             with warnings.catch_warnings():
                 # an inaccurate solution is judged by the recomputed closed loop
                 warnings.simplefilter("ignore", UserWarning)
-                problem.solve(solver=solver)
+                problem.solve(solver=solver, **SOLVER_OPTIONS.get(solver, {}))
         except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
             last = f"{solver}: {exc}"
             continue

@@ -220,7 +220,12 @@ def full_model_check(controller: Controller, full, projection: np.ndarray) -> Ch
         ``full_model_stable``, with the largest real part and the smallest damping ratio
         of the full closed loop's poles.
     """
-    poles = np.linalg.eigvals(full_model_loop(controller, full, projection))
+    return _full_model_check(np.linalg.eigvals(full_model_loop(controller, full,
+                                                               projection)))
+
+
+def _full_model_check(poles: np.ndarray) -> Check:
+    """``full_model_stable`` from the full closed loop's poles, with the smallest damping."""
     mag = np.abs(poles)
     zeta = np.where(mag > 0, -poles.real / np.where(mag > 0, mag, 1.0), 1.0)
     return Check("full_model_stable", is_stable(poles),
@@ -267,10 +272,4 @@ def output_feedback_full_check(controller, full) -> Check:
     Check
         ``full_model_stable`` with the largest real part and smallest damping ratio.
     """
-    poles = np.linalg.eigvals(output_feedback_full_loop(controller, full))
-    mag = np.abs(poles)
-    zeta = np.where(mag > 0, -poles.real / np.where(mag > 0, mag, 1.0), 1.0)
-    return Check("full_model_stable", is_stable(poles),
-                 f"on the full model ({len(poles)} states): largest real part "
-                 f"{stability_margin(poles):.6g} 1/s, smallest damping ratio "
-                 f"{float(np.min(zeta)):.4g}")
+    return _full_model_check(np.linalg.eigvals(output_feedback_full_loop(controller, full)))

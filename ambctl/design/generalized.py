@@ -171,14 +171,12 @@ def mixed_sensitivity(plant: Plant, *, W1=None, W2=None, W3=None) -> Generalized
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)     # augw uses connect()
         P = ct.augw(G, W1s, W2s, W3s)
-    nw, nu = p, m
+    nw = p
     nz = P.noutputs - p
     A, B, C, D = (np.asarray(x) for x in (P.A, P.B, P.C, P.D))
     z = ([f"W1*e_{o}" for o in plant.outputs] if W1 else []) + \
         ([f"W2*u_{i}" for i in plant.inputs] if W2 else []) + \
         ([f"W3*y_{o}" for o in plant.outputs] if W3 else [])
-    states = tuple(plant.states) + tuple(f"w{i + 1}" for i in range(A.shape[0] - plant.n_states))
-    # augw orders the states: weights first in some versions; name generically then
     if A.shape[0] != plant.n_states + (0 if W1s is None else W1s.nstates) + \
             (0 if W2s is None else W2s.nstates) + (0 if W3s is None else W3s.nstates):
         raise DesignError("unexpected order of the mixed-sensitivity plant")

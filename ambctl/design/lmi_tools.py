@@ -32,7 +32,6 @@ SOLVERS = ("CLARABEL", "SCS")
 #: options per solver (none: capping CLARABEL's iterations at 60 made order-20 designs
 #: no faster and their γ 0.5 % worse, measured)
 SOLVER_OPTIONS: dict[str, dict] = {}
-DEBUG = False
 
 
 def balance(P):
@@ -84,9 +83,6 @@ def solve(problem, what: str, solvers=SOLVERS) -> None:
         except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
             last = f"{solver}: {exc}"
             continue
-        if DEBUG:
-            print(f"[lmi] {what}: {solver} {problem.status} {problem.value} compile "
-                  f"{problem.compilation_time} solve {problem.solver_stats.solve_time}")
         # an inaccurate optimum is accepted: every result is verified downstream on the
         # recomputed closed loop
         if problem.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and \
@@ -132,7 +128,7 @@ def hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
     A, B2, C2 = P.A, P.B2, P.C2
     B1, D21 = P.B1[:, w], P.D21[:, w]
     C1, D12, D11 = P.C1[z], P.D12[z], P.D11[np.ix_(z, w)]
-    n, nw, nz = P.order, len(w), len(z)
+    nw, nz = len(w), len(z)
     AY = A @ Y + B2 @ Ch
     XA = X @ A + Bh @ C2
     A0 = A + B2 @ Dh @ C2

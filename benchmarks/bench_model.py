@@ -15,7 +15,6 @@ import statistics
 import time
 from pathlib import Path
 
-import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits

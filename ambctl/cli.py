@@ -19,8 +19,8 @@ import typer
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
     help="Design and simulate controllers for rotors on active magnetic bearings.\n\n"
-         "Pipeline: validate -> design -> simulate. Each command takes a YAML config and "
-         "runs the stages it needs.")
+         "Pipeline: validate -> model -> design -> simulate. Each command takes a YAML "
+         "config and runs the stages it needs.")
 
 ConfigArg = Annotated[Path, typer.Argument(help="The YAML config file.", show_default=False)]
 OutOpt = Annotated[Optional[Path], typer.Option(
@@ -125,8 +125,7 @@ def validate(config: ConfigArg, set_: SetOpt = None, as_json: JsonOpt = False,
 @app.command()
 def model(config: ConfigArg, out: OutOpt = None, set_: SetOpt = None,
           as_json: JsonOpt = False, debug: DebugOpt = False) -> None:
-    """Build the rotor model: modes at each analysis speed (modes.json, Campbell diagram,
-    mode shapes) and the reduction with its error (reduction.json, reduction.png)."""
+    """Build the rotor model: modes, Campbell diagram, mode shapes, reduction error."""
     _run_stage(config, out, set_, as_json, debug, until="reduce")
 
 

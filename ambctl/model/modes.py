@@ -109,10 +109,10 @@ def eigen(model: RotorModel, speed: float, n_modes: int) -> tuple[np.ndarray, np
     tuple of ndarray
         Eigenvalues and eigenvectors.
     """
-    A, B = _pencil(model, speed)
-    size = A.shape[0]
+    size = 2 * model.n_dofs
     k = min(2 * n_modes + 6, size - 2)
     if model.n_dofs <= DENSE_MAX_DOFS or k < 1:
+        A, B = _pencil(model, speed)
         lam, vec = sla.eig(A.toarray(), B.toarray())
         ok = np.isfinite(lam)
         return lam[ok], vec[:, ok]
@@ -126,6 +126,8 @@ def eigen(model: RotorModel, speed: float, n_modes: int) -> tuple[np.ndarray, np
     Msp = model.M.tocsc()
     lu = spla.splu((model.K + sigma * D + sigma ** 2 * Msp).tocsc())
     DsM = (D + sigma * Msp).tocsr()
+    if DsM.nnz > 0.2 * n * n:          # modal damping fills D: a dense product is faster
+        DsM = DsM.toarray()
 
     def op(w):
         w1, w2 = w[:n], w[n:]

@@ -381,7 +381,7 @@ def _damping(rotor, M: sp.csr_matrix, Ks: sp.csr_matrix) -> sp.csr_matrix:
     w2, V = sla.eigh(Kd, Md)
     w = np.sqrt(np.clip(w2, 0.0, None))
     MV = Md @ V
-    return sp.csr_matrix(MV @ np.diag(2 * zeta * w) @ MV.T)
+    return sp.csr_matrix((MV * (2 * zeta * w)) @ MV.T)
 
 
 def rotor_plant(model: RotorModel, speed: float | None = None) -> Plant:

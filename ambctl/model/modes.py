@@ -110,7 +110,7 @@ def eigen(model: RotorModel, speed: float, n_modes: int) -> tuple[np.ndarray, np
         Eigenvalues and eigenvectors.
     """
     size = 2 * model.n_dofs
-    k = min(2 * n_modes + 6, size - 2)
+    k = min(2 * n_modes + 2, size - 2)
     if model.n_dofs <= DENSE_MAX_DOFS or k < 1:
         A, B = _pencil(model, speed)
         lam, vec = sla.eig(A.toarray(), B.toarray())

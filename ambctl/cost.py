@@ -132,10 +132,13 @@ def is_stable(poles: np.ndarray) -> bool:
     Returns
     -------
     bool
-        True when every real part is below -1e-10 · max(1, max |p|).
+        True when every real part is below -1e-12 · max(1, max |p|): a few hundred times
+        the rounding of the eigenvalues (about eps · ‖A‖), so numerically zero poles are
+        rejected while a slow genuine pole beside a fast one is not (the Skogestad
+        Example 2.11 loop: a pole at -1e-3 beside one at 1.1e8 rad/s).
     """
     scale = max(1.0, float(np.max(np.abs(poles)))) if poles.size else 1.0
-    return bool(poles.size == 0 or stability_margin(poles) < -1e-10 * scale)
+    return bool(poles.size == 0 or stability_margin(poles) < -1e-12 * scale)
 
 
 def evaluate(controller: Controller, weights: Weights, x0=None, u0=None) -> Evaluation:

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..cost import is_stable
 from ..errors import DesignError
 from ..types import Check, _freeze
 from .generalized import GeneralizedPlant, check_assumptions
@@ -230,7 +231,7 @@ def hinf_norm(sys) -> float:
     """
     import control as ct
 
-    if np.any(np.linalg.eigvals(sys.A).real >= 0):
+    if not is_stable(np.linalg.eigvals(np.asarray(sys.A))):
         return float("inf")
     return float(ct.norm(sys, p="inf", tol=1e-10, print_warning=False))
 
@@ -250,7 +251,7 @@ def h2_norm(sys) -> float:
     """
     import control as ct
 
-    if np.any(np.linalg.eigvals(sys.A).real >= 0):
+    if not is_stable(np.linalg.eigvals(np.asarray(sys.A))):
         return float("inf")
     D = np.asarray(sys.D)
     scale = max(1.0, float(np.abs(np.asarray(sys.C)).max(initial=0.0)),
@@ -349,7 +350,7 @@ def evaluate(kind: str, method: str, P: GeneralizedPlant, K: OutputController, *
     """
     cl = closed_loop(P, K)
     poles = np.linalg.eigvals(np.asarray(cl.A))
-    stable = bool(np.all(poles.real < 0))
+    stable = is_stable(poles)
     gam = hinf_norm(cl)
     wi, zi = h2_channel if h2_channel is not None else (list(range(len(P.w))),
                                                         list(range(len(P.z))))

@@ -8,19 +8,23 @@ of the plant's order with ‖T_zw‖∞ < γ exists iff there are symmetric R, S
     [[R, I], [I, S]] ≥ 0,
 
 N_R a basis of the null space of [B2', D12'], N_S of [C2, D21]. Only R, S and γ are
-variables, which keeps the SDP small. γ is minimised (cvxpy, CLARABEL; SCS as fallback)
-twice: on the diagonally balanced plant, then on the plant transformed so that the first
-solution's R and S are equal and diagonal (a contragredient state similarity, as in
-balanced realisation; norms are unchanged). Without it, a weight with a slow pole (an
-almost-integrating W1) left the solution's eigenvalues spread over 1e9 and the solver's
-γ 6 % off the Riccati optimum; with it, within 0.2 %.
+variables, which keeps the SDP small. Before γ is minimised (cvxpy, CLARABEL; SCS as
+fallback) the plant is scaled for the solver (``optimal_gamma``): diagonal balancing,
+frequency scaling to a fastest pole at 1 rad/s, and a contragredient state similarity
+that makes the H2 Riccati solutions (stand-ins for R and S) equal and diagonal, as in
+balanced realisation. Norms are unchanged by all three. Without them, a weight with a
+slow pole (an almost-integrating W1) left the solution's eigenvalues spread over 1e9
+and the solver's γ 6 % off the Riccati optimum; with them, within 0.1 % on the plants
+tried, from one SDP.
 
 γ is then backed off by ``gamma_margin`` and the change-of-variables LMI of Scherer,
-Gahinet & Chilali (1997) solved at that bound maximising α in [[X, αI], [αI, Y]] ≥ 0,
-with X and Y bounded: this pushes I - XY away from singularity, where the
-reconstructed controller's poles would run off to 1e7-1e9 rad/s. The controller follows
-from the variables exactly (``lmi_tools.py``) and is verified on the closed loop; if it
-misses the bound, γ is backed off further.
+Gahinet & Chilali (1997) solved at that bound for a well-conditioned solution: the
+plant is balanced on the γ-optimal R, S (both become diag(σ)), one of X, Y is kept at
+diag(σ) and the other solved for with the controller variables, maximising a in
+X ≥ a Y⁻¹; Â is eliminated from the SDP and recovered in closed form. This pushes
+I - XY away from singularity, where the reconstructed controller's poles would run off
+to 1e7-1e9 rad/s. The controller follows from the variables exactly (``lmi_tools.py``)
+and is verified on the closed loop; if it misses the bound, γ is backed off further.
 
 Riccati: python-control's ``hinfsyn`` (SLICOT SB10AD), run in a child process with a
 time limit, since on singular plants SLICOT can refuse or never return.
@@ -40,7 +44,8 @@ from ..cost import is_stable
 from ..errors import DesignError
 from ..types import Check, _freeze
 from .generalized import GeneralizedPlant, check_assumptions
-from .lmi_tools import balance, conditioned_controller, lyapunov_balance, solve
+from .lmi_tools import (balance, conditioned_controller, frequency_scale, lyapunov_balance,
+                        riccati_balance, solve, unscale_controller)
 
 #: relative slack allowed between the recomputed H∞ norm and the bound
 GAMMA_TOLERANCE = 1e-3
@@ -137,23 +142,17 @@ def _nullspace(M: np.ndarray) -> np.ndarray:
     return sla.null_space(M)
 
 
-def projection_sdp(P: GeneralizedPlant, *, gamma: float | None = None,
-                   condition: bool = False, bound: float | None = None,
-                   margin: float = 1e-8):
-    """Solve the projected H∞ LMIs (18)-(20) for R, S (and γ when not given).
+def projection_sdp(P: GeneralizedPlant, *, margin: float = 1e-8, options=None):
+    """Minimise γ subject to the projected H∞ LMIs (18)-(20) in R, S.
 
     Parameters
     ----------
     P : GeneralizedPlant
         A (balanced) plant.
-    gamma : float, optional
-        Fixed bound; minimised when omitted.
-    condition : bool
-        Maximise the smallest eigenvalue of [[R, I], [I, S]] (at a fixed γ).
-    bound : float, optional
-        Upper bound on R and S.
     margin : float
-        Margin of the strict inequalities when γ is minimised.
+        Margin of the strict inequalities.
+    options : dict of str to dict, optional
+        Solver options for this problem (``lmi_tools.solve``).
 
     Returns
     -------
@@ -168,7 +167,7 @@ def projection_sdp(P: GeneralizedPlant, *, gamma: float | None = None,
     NS = _nullspace(np.hstack([P.C2, P.D21]))
     R = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
-    g = cp.Variable(nonneg=True) if gamma is None else gamma
+    g = cp.Variable(nonneg=True)
     I_z, I_w, I_n = np.eye(nz), np.eye(nw), np.eye(n)
     LR = cp.bmat([[A @ R + R @ A.T, R @ C1.T, B1], [C1 @ R, -g * I_z, D11],
                   [B1.T, D11.T, -g * I_w]])
@@ -176,26 +175,15 @@ def projection_sdp(P: GeneralizedPlant, *, gamma: float | None = None,
                   [C1, D11, -g * I_z]])
     TR = np.block([[NR, np.zeros((n + nz, nw))], [np.zeros((nw, NR.shape[1])), I_w]])
     TS = np.block([[NS, np.zeros((n + nw, nz))], [np.zeros((nz, NS.shape[1])), I_z]])
-    t = cp.Variable() if condition else margin  # margin of the strict inequalities
     cons = []
     for T, L in ((TR, LR), (TS, LS)):
         if T.shape[1]:
             M = T.T @ L @ T
-            cons.append(0.5 * (M + M.T) << -t * np.eye(T.shape[1]))
+            cons.append(0.5 * (M + M.T) << -margin * np.eye(T.shape[1]))
     coupling = cp.bmat([[R, I_n], [I_n, S]])
-    if condition:
-        # one margin for all three: the projected LMIs keep slack for the reconstruction,
-        # and [[R, I], [I, S]] stays away from singularity
-        cons += [0.5 * (coupling + coupling.T) >> t * np.eye(2 * n)]
-        objective = cp.Maximize(t)
-    else:
-        cons += [0.5 * (coupling + coupling.T) >> 0]
-        objective = cp.Minimize(g)
-    if bound is not None:
-        cons += [R << bound * I_n, S << bound * I_n]
-    solve(cp.Problem(objective, cons), "H∞ (projection) LMIs")
-    gam = float(g.value) if gamma is None else float(gamma)
-    return np.asarray(R.value), np.asarray(S.value), gam
+    cons += [0.5 * (coupling + coupling.T) >> 0]
+    solve(cp.Problem(cp.Minimize(g), cons), "H∞ (projection) LMIs", options=options)
+    return np.asarray(R.value), np.asarray(S.value), float(g.value)
 
 
 def closed_loop(P: GeneralizedPlant, K: OutputController):
@@ -417,15 +405,10 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
         raise DesignError("H∞ (lmi): D22 must be zero (the plant's u must not reach y "
                           "directly); use method: riccati")
     t0 = time.perf_counter()
-    Pb, _ = balance(P)      # state similarities: K (from y to u) is the same for P
-    R0, S0, _ = projection_sdp(Pb)
-    # re-balance with the first solution (a contragredient transformation that makes R
-    # and S equal and diagonal), then solve again: the SDP is then well conditioned
-    Pb, sigma = lyapunov_balance(Pb, R0, S0)
-    _, _, gam_opt = projection_sdp(Pb)
+    Pb, alpha, sigma, gam_opt = optimal_gamma(P)
     timings["solve_gamma"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    K, gamma, tried = _reconstruct(P, Pb, gam_opt, gamma_margin, float(np.max(sigma)))
+    K, gamma, tried = _reconstruct(P, Pb, gam_opt, gamma_margin, sigma, alpha)
     timings["conditioned_solve_and_reconstruct"] = time.perf_counter() - t0
     if tried > 1:
         notes.append(f"the controller was reconstructed at γ = {gamma:.6g}, after "
@@ -434,26 +417,66 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
                     gamma_riccati=gam_ric, notes=notes, timings=timings)
 
 
+#: CLARABEL's tolerances for the γ minimisation: 1e-5 on the gap instead of 1e-8 stops
+#: it about 20 iterations earlier on rotor plants, with γ within 0.1 % of the tighter
+#: solve (measured; the controller is built at a bound backed off by 1-2 % anyway)
+GAMMA_TOLERANCES = {"CLARABEL": {"tol_gap_rel": 1e-5, "tol_gap_abs": 1e-6,
+                                 "tol_feas": 1e-6}}
+
+
+def optimal_gamma(P: GeneralizedPlant):
+    """The smallest γ of the projection LMIs, on a plant scaled for the solver.
+
+    Steps (each a state similarity or a frequency scaling, so the H∞ norm is
+    unchanged): diagonal balancing; frequency scaling so that the fastest pole is at
+    1 rad/s; balancing on the H2 Riccati solutions (a cheap estimate of R and S; without
+    it the first solve on an AMB rotor plant stopped 30 % above the optimum, and a
+    second solve was needed); the γ-minimising SDP; and a last balancing on its own R
+    and S, so that the synthesis that follows sees R = S = diag(σ).
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The plant.
+
+    Returns
+    -------
+    tuple
+        (the scaled plant, the frequency scale α [rad/s], σ, the optimal γ).
+    """
+    Pb, _ = balance(P)      # state similarities: K (from y to u) is the same for P
+    Pb, alpha = frequency_scale(Pb)
+    Pb, sigma = riccati_balance(Pb)
+    if np.all(sigma == 1.0):
+        # no stabilising Riccati solution: a first SDP gives the scaling instead
+        R0, S0, _ = projection_sdp(Pb, options=GAMMA_TOLERANCES)
+        Pb, sigma = lyapunov_balance(Pb, R0, S0)
+    R, S, gam_opt = projection_sdp(Pb, options=GAMMA_TOLERANCES)
+    Pb, sigma = lyapunov_balance(Pb, R, S)
+    return Pb, alpha, sigma, gam_opt
+
+
 #: back-off factors (times gamma_margin) tried in turn until a controller checks out
 BACKOFF_STEPS = (1.0, 2.5, 5.0, 10.0, 25.0)
 
 
-def _reconstruct(P, Pb, gam_opt, margin, scale):
+def _reconstruct(P, Pb, gam_opt, margin, sigma, alpha):
     """Relax γ, solve the change-of-variables LMI for a well-conditioned solution, rebuild
     K and verify it on the closed loop; back off further while it fails the check."""
     last = None
     for k, step in enumerate(BACKOFF_STEPS, start=1):
         gamma = gam_opt * (1 + step * margin)
-        try:
-            Ak, Bk, Ck, Dk = conditioned_controller(Pb, gamma, scale=scale)
-        except DesignError as exc:
-            last = str(exc)
-            continue
-        K = OutputController(Ak, Bk, Ck, Dk, inputs=P.y, outputs=P.u)
-        cl = closed_loop(P, K)
-        if hinf_norm(cl) <= gamma * (1 + GAMMA_TOLERANCE):
-            return K, gamma, k
-        last = f"the rebuilt controller missed the bound {gamma:.6g}"
+        for fixed in ("Y", "X"):
+            try:
+                Ak, Bk, Ck, Dk = unscale_controller(
+                    *conditioned_controller(Pb, gamma, sigma, fixed=fixed), alpha)
+            except DesignError as exc:
+                last = str(exc)
+                continue
+            K = OutputController(Ak, Bk, Ck, Dk, inputs=P.y, outputs=P.u)
+            if hinf_norm(closed_loop(P, K)) <= gamma * (1 + GAMMA_TOLERANCE):
+                return K, gamma, k
+            last = f"the rebuilt controller missed the bound {gamma:.6g}"
     raise DesignError(f"H∞ (lmi): no controller could be rebuilt within "
                       f"{BACKOFF_STEPS[-1] * margin:.0%} of the LMI optimum {gam_opt:.6g} "
                       f"({last})")

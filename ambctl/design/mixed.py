@@ -23,9 +23,8 @@ import numpy as np
 
 from ..errors import DesignError
 from .generalized import GeneralizedPlant, check_assumptions
-from .hinf import HinfDesign, OutputController, evaluate, projection_sdp
-from .lmi_tools import (balance, controller_from_variables, hinf_lmi, lyapunov_balance,
-                        solve)
+from .hinf import GAMMA_TOLERANCE, HinfDesign, OutputController, evaluate, optimal_gamma
+from .lmi_tools import controller_from_variables, hinf_lmi, solve, unscale_controller
 
 
 def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: float = 1.2,
@@ -60,15 +59,15 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
     timings: dict[str, float] = {}
     notes = []
     t0 = time.perf_counter()
-    Pb, _ = balance(P)
-    R0, S0, gam_opt = projection_sdp(Pb)
-    Pb, sigma = lyapunov_balance(Pb, R0, S0)     # as for H∞ (see hinf.py)
+    # scaled and balanced as for H∞ (see hinf.optimal_gamma); the H2 norm of the
+    # frequency-scaled plant is that of P divided by √α
+    Pb, alpha, sigma, gam_opt = optimal_gamma(P)
     if gamma is None:
-        _, _, gam_opt = projection_sdp(Pb)
         gamma = gamma_factor * gam_opt
         notes.append(f"H∞ bound = {gamma_factor:g} × the optimal γ {gam_opt:.6g}")
-    else:
-        gam_opt = None
+    elif hinf_w is None and hinf_z is None and gamma < gam_opt * (1 - GAMMA_TOLERANCE):
+        raise DesignError(f"the H∞ bound {gamma:.6g} is below the optimal γ {gam_opt:.6g} "
+                          f"(the mixed H2/H∞ LMIs are infeasible): raise the bound")
     timings["solve_gamma"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     trace_opt, Xo, Yo = _mixed_sdp(Pb, gamma, w2, z2, hinf_w, hinf_z)
@@ -86,16 +85,17 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
         except DesignError as exc:
             last = str(exc)
             continue
-        Ak, Bk, Ck, Dk = controller_from_variables(Pb, X, Y, Ah, Bh, Ch, Dh)
+        Ak, Bk, Ck, Dk = unscale_controller(
+            *controller_from_variables(Pb, X, Y, Ah, Bh, Ch, Dh), alpha)
         Dk = np.where(np.abs(Dk) < 1e-12 * max(1.0, np.abs(Dk).max()), 0.0, Dk)
         K = OutputController(Ak, Bk, Ck, Dk, inputs=P.y, outputs=P.u)
         design = evaluate("h2hinf", "lmi", P, K, gamma_bound=gamma,
-                          gamma_optimal=gam_opt if gam_opt is not None else gamma,
+                          gamma_optimal=gam_opt,
                           h2_channel=(w2, z2),
-                          h2_bound=float(np.sqrt(trace_opt) * (1 + step)),
+                          h2_bound=float(np.sqrt(trace_opt * alpha) * (1 + step)),
                           notes=notes + [f"H2 bound relaxed by {step:.0%} from the LMI "
-                                         f"optimum {np.sqrt(trace_opt):.6g} for a "
-                                         f"well-conditioned controller"],
+                                         f"optimum {np.sqrt(trace_opt * alpha):.6g} "
+                                         f"for a well-conditioned controller"],
                           timings=timings)
         if design.passed:
             timings["conditioned_solve_and_reconstruct"] = time.perf_counter() - t0

@@ -6,8 +6,9 @@ modes, plus the same W1 and W2: 2 + 2 weight states).
 Goals (issue 4): under 0.5 s at order 8, under 3 s at order 20, a correct design at 40.
 "Correct": stable closed loop, the recomputed H∞ norm within the bound, and the LMI
 optimum within 1 % of the Riccati γ (the Riccati design runs in a child process with a
-60 s limit: at order 40 SLICOT did not return within minutes here). Order 40 is run once. BLAS pinned to one thread (threadpoolctl);
-medians of REPEAT runs.
+60 s limit: at order 40 SLICOT did not return within minutes here). Order 40 is run
+once. BLAS pinned to one thread (threadpoolctl), CLARABEL runs on one thread too
+(``lmi_tools.SOLVER_OPTIONS``); medians of REPEAT runs.
 """
 
 from __future__ import annotations

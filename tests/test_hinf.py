@@ -17,7 +17,10 @@ from typer.testing import CliRunner
 
 from ambctl.cli import app
 from ambctl.design.generalized import check_assumptions, from_matrices
-from ambctl.design.hinf import closed_loop, h2_norm, hinf, hinf_norm
+from ambctl.design import hinf as hinf_module
+from ambctl.design.hinf import OutputController, closed_loop, h2_norm, hinf, hinf_norm
+from ambctl.design.lmi_tools import (free_block, frequency_scale, hinf_lmi,
+                                     split_hinf_lmis, unscale_controller)
 from ambctl.design.mixed import h2hinf
 from ambctl.errors import DesignError
 
@@ -57,6 +60,76 @@ def test_mixed_h2_not_above_pure_hinf_at_the_same_bound(seed):
     assert mixed.gamma_achieved <= gamma * (1 + 1e-3)
     assert mixed.h2_norm <= h2_pure * (1 + 1e-3)
     assert mixed.h2_norm <= mixed.h2_bound * (1 + 1e-3)
+
+
+def test_controller_for_the_frequency_scaled_plant_serves_the_plant():
+    # P~(s) = P(αs): a controller designed for P~ and mapped back by K(s) = K~(s/α)
+    # gives P the same closed-loop H∞ norm, and the H2 norm times √α
+    P = random_plant(2)
+    Ps, alpha = frequency_scale(P)
+    assert alpha == pytest.approx(np.abs(np.linalg.eigvals(P.A)).max())
+    d = hinf(Ps, baseline=False)
+    K = OutputController(*unscale_controller(d.controller.A, d.controller.B,
+                                             d.controller.C, d.controller.D, alpha),
+                         inputs=P.y, outputs=P.u)
+    assert hinf_norm(closed_loop(P, K)) == pytest.approx(d.gamma_achieved, rel=1e-6)
+    assert h2_norm(closed_loop(P, K)[[0], [0, 1]]) == pytest.approx(
+        h2_norm(closed_loop(Ps, d.controller)[[0], [0, 1]]) * np.sqrt(alpha), rel=1e-6)
+
+
+def test_eliminated_block_completes_the_bounded_real_lmi():
+    # Â eliminated from the SDP: when both split LMIs hold, the closed-form Â makes the
+    # full change-of-variables LMI negative definite (Schur complement, lmi_tools)
+    import scipy.linalg as sla
+
+    P = random_plant(4)
+    n, nu, ny = P.order, len(P.u), len(P.y)
+    A = P.A - (np.abs(np.linalg.eigvals(P.A)).max() + 1.0) * np.eye(n)     # made stable
+    P = from_matrices(dict(A=A, B1=P.B1, B2=P.B2, C1=P.C1, C2=P.C2, D12=P.D12, D21=P.D21))
+    Y = sla.solve_continuous_lyapunov(A, -np.eye(n))
+    X = sla.solve_continuous_lyapunov(A.T, -np.eye(n))
+    X = X + np.linalg.inv(Y)                   # [[X, I], [I, Y]] > 0
+    rng = np.random.default_rng(4)
+    Bh, Ch, Dh = (0.01 * rng.normal(size=(n, ny)), 0.01 * rng.normal(size=(nu, n)),
+                  np.zeros((nu, ny)))
+    gamma = 50.0
+    for L in split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma):
+        assert np.linalg.eigvalsh(L.value).max() < 0
+    Ah = free_block(P, X, Y, Bh, Ch, Dh, gamma)
+    full = hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma).value
+    assert np.linalg.eigvalsh(full).max() < 0
+    # a different Â (here zero) need not complete it: the block is not arbitrary
+    assert np.linalg.eigvalsh(hinf_lmi(P, X, Y, 0 * Ah - 10 * np.eye(n), Bh, Ch, Dh,
+                                       gamma).value).max() > 0
+
+
+def test_first_sdp_scales_the_plant_when_the_riccati_balancing_cannot(monkeypatch):
+    P = random_plant(0)
+    ref = hinf(P, baseline=False)
+    monkeypatch.setattr(hinf_module, "riccati_balance", lambda Pb: (Pb, np.ones(Pb.order)))
+    d = hinf(P, baseline=False)
+    assert d.passed, d.checks
+    assert d.gamma_optimal == pytest.approx(ref.gamma_optimal, rel=0.01)
+
+
+def test_order_20_rotor_plant_against_riccati():
+    # the benchmark's order-20 plant (planar AMB rotor, 8 modes, W1 and W2 of the
+    # spindle configs): LMI optimum within 1 % of the Riccati γ, rebuilt controller
+    # within its bound, stable on the closed loop
+    import sys
+
+    sys.path.insert(0, str(CONFIGS.parent / "benchmarks"))
+    try:
+        from bench_hinf import rotor_plant
+    finally:
+        sys.path.pop(0)
+    P = rotor_plant(8)
+    assert P.order == 20
+    d = hinf(P)
+    assert d.gamma_riccati is not None and d.passed, d.checks
+    assert d.gamma_optimal == pytest.approx(d.gamma_riccati, rel=0.01)
+    assert d.gamma_optimal >= d.gamma_riccati * (1 - 1e-4)
+    assert d.gamma_achieved <= d.gamma_bound * (1 + 1e-3)
 
 
 def test_infeasible_bound_is_a_named_error():

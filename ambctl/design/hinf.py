@@ -477,6 +477,9 @@ def _reconstruct(P, Pb, gam_opt, margin, sigma, alpha):
             if hinf_norm(closed_loop(P, K)) <= gamma * (1 + GAMMA_TOLERANCE):
                 return K, gamma, k
             last = f"the rebuilt controller missed the bound {gamma:.6g}"
+    singular = [v for v in check_assumptions(P, "riccati") if "rank" in v]
+    hint = ("; the plant is singular, and its optimum may be approached only by controllers "
+            "whose gain grows without bound: " + "; ".join(singular)) if singular else ""
     raise DesignError(f"H∞ (lmi): no controller could be rebuilt within "
                       f"{BACKOFF_STEPS[-1] * margin:.0%} of the LMI optimum {gam_opt:.6g} "
-                      f"({last})")
+                      f"({last}){hint}")

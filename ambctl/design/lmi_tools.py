@@ -423,8 +423,11 @@ def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
     beta = bound_factor * max(1.0, float(sigma.max()))
     cons = [L1 << -eps * np.eye(L1.shape[0]), L2 << -eps * np.eye(L2.shape[0]),
             V - a * np.diag(1.0 / sigma) >> 0, a >= 1, cp.trace(V) <= beta * n]
+    # CLARABEL only: where it fails here (singular plants close to the optimum), SCS
+    # took 4 s for an inaccurate answer that failed the check; the next back-off step
+    # (or the other side fixed) is cheaper
     solve(cp.Problem(cp.Maximize(a), cons), "H∞ change-of-variables LMIs",
-          options=CONDITIONING_OPTIONS)
+          solvers=("CLARABEL",), options=CONDITIONING_OPTIONS)
     Xv = V.value if fixed == "Y" else np.diag(sigma)
     Yv = np.diag(sigma) if fixed == "Y" else V.value
     Ah = free_block(P, Xv, Yv, Bh.value, Ch.value, Dh.value, gamma)

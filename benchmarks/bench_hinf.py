@@ -23,6 +23,7 @@ from threadpoolctl import threadpool_limits
 from ambctl.config import load
 from ambctl.config.sections import RotorSection
 from ambctl.design.hinf import hinf, riccati_baseline
+from ambctl.design.mixed import h2hinf
 from ambctl.model.rotor import build_rotor
 from ambctl.pipeline import generalized_plant, run
 from ambctl.reduce import reduce
@@ -47,9 +48,15 @@ def rotor_plant(modes: int):
     return generalized_plant(cfg, red.plant)
 
 
-def case(name, P, goal, repeat=REPEAT):
-    lmi, ric = [], []
+def case(name, P, goal, repeat=REPEAT, mixed=True):
+    lmi, ric, mix = [], [], []
     for _ in range(repeat):
+        if mixed:
+            # mixed H2/H∞ at 1.2 × the optimal γ, H2 on the effort channel (z 2, 3), as
+            # configs/sivrioglu_h2hinf.yaml; no goal in issue 4, measured for the record
+            t0 = time.perf_counter()
+            dm = h2hinf(P, gamma_factor=1.2, h2_z=[2, 3])
+            mix.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         d = hinf(P, method="lmi", baseline=False)
         lmi.append(time.perf_counter() - t0)
@@ -60,7 +67,7 @@ def case(name, P, goal, repeat=REPEAT):
     # correct: the verified checks pass, and the optimum agrees with Riccati when that ran
     correct = bool(d.passed and (gam_ric is None
                                  or abs(d.gamma_optimal / gam_ric - 1) < 0.01))
-    res = {"benchmark": name, "order": P.order, "repeat": REPEAT,
+    res = {"benchmark": name, "order": P.order, "repeat": repeat,
            "lmi_median_s": statistics.median(lmi), "riccati_median_s": statistics.median(ric),
            "ratio_lmi_over_riccati": statistics.median(lmi) / statistics.median(ric),
            "gamma_lmi_optimum": d.gamma_optimal, "gamma_riccati": gam_ric,
@@ -69,9 +76,15 @@ def case(name, P, goal, repeat=REPEAT):
            "correct": correct, "goal_s": goal,
            "meets_goal": correct and (goal is None or statistics.median(lmi) < goal),
            "lmi_step_timings_s": d.timings, "lmi_all_s": lmi, "riccati_all_s": ric}
+    if mixed:
+        res.update({"mixed_median_s": statistics.median(mix), "mixed_all_s": mix,
+                    "mixed_passed": dm.passed, "mixed_h2_norm": dm.h2_norm,
+                    "mixed_h2_bound": dm.h2_bound, "mixed_gamma": dm.gamma_achieved,
+                    "mixed_gamma_bound": dm.gamma_bound})
     print(f"{name}: order {P.order}, LMI {res['lmi_median_s']:.3f} s, Riccati "
           f"{res['riccati_median_s']:.3f} s, γ {d.gamma_optimal:.5g} vs {gam_ric}, "
-          f"correct {correct} {note}")
+          f"correct {correct} {note}"
+          + (f"; mixed H2/H∞ {res['mixed_median_s']:.3f} s" if mixed else ""))
     return res
 
 
@@ -82,7 +95,7 @@ def main() -> None:
     with threadpool_limits(limits=1, user_api="blas"):
         results = [case("spindle_order8", spindle, 0.5),
                    case("rotor_order20", rotor_plant(8), 3.0),
-                   case("rotor_order40", rotor_plant(18), None, repeat=1)]
+                   case("rotor_order40", rotor_plant(18), None, repeat=1, mixed=False)]
     (RESULTS / "hinf.json").write_text(json.dumps(results, indent=2) + "\n")
 
 

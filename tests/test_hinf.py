@@ -16,11 +16,16 @@ import yaml
 from typer.testing import CliRunner
 
 from ambctl.cli import app
-from ambctl.design.generalized import check_assumptions, from_matrices
 from ambctl.design import hinf as hinf_module
+from ambctl.design.generalized import check_assumptions, from_matrices
 from ambctl.design.hinf import OutputController, closed_loop, h2_norm, hinf, hinf_norm
-from ambctl.design.lmi_tools import (free_block, frequency_scale, hinf_lmi,
-                                     split_hinf_lmis, unscale_controller)
+from ambctl.design.lmi_tools import (
+    free_block,
+    frequency_scale,
+    hinf_lmi,
+    split_hinf_lmis,
+    unscale_controller,
+)
 from ambctl.design.mixed import h2hinf
 from ambctl.errors import DesignError
 

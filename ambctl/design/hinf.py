@@ -44,8 +44,15 @@ from ..cost import is_stable
 from ..errors import DesignError
 from ..types import Check, _freeze
 from .generalized import GeneralizedPlant, check_assumptions
-from .lmi_tools import (balance, conditioned_controller, frequency_scale, lyapunov_balance,
-                        riccati_balance, solve, unscale_controller)
+from .lmi_tools import (
+    balance,
+    conditioned_controller,
+    frequency_scale,
+    lyapunov_balance,
+    riccati_balance,
+    solve,
+    unscale_controller,
+)
 
 #: relative slack allowed between the recomputed H∞ norm and the bound
 GAMMA_TOLERANCE = 1e-3

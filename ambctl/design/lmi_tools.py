@@ -299,7 +299,16 @@ def lyapunov_balance(P, R, S):
                    C2=P.C2 @ T), np.sqrt(w)
 
 
-def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma):
+def _channel(P, w, z, gamma, form):
+    """The plant's data restricted to a channel, and the LMI's (w, z) diagonal."""
+    w = list(range(len(P.w))) if w is None else list(w)
+    z = list(range(len(P.z))) if z is None else list(z)
+    gw, gz = (gamma, gamma) if form == "symmetric" else (1.0, gamma ** 2)
+    return (P.B1[:, w], P.C1[z], P.D11[np.ix_(z, w)], P.D12[z], P.D21[:, w],
+            gw * np.eye(len(w)), gz * np.eye(len(z)))
+
+
+def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
     """The bounded-real LMI of ``hinf_lmi`` with Â eliminated: two LMIs that share D̂.
 
     Â enters only the (ξ2, ξ1) block, and freely, so the LMI holds for some Â iff it
@@ -315,6 +324,10 @@ def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma):
         The variables (see the module docstring).
     gamma : float
         The bound.
+    w, z : list of int, optional
+        The channel; all when omitted.
+    form : str
+        ``symmetric`` or ``mixed``, as in ``hinf_lmi``.
 
     Returns
     -------
@@ -323,14 +336,14 @@ def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma):
     """
     import cvxpy as cp
 
-    nw, nz = len(P.w), len(P.z)
-    A, B1, B2, C1, C2 = P.A, P.B1, P.B2, P.C1, P.C2
-    Dc = P.D11 + P.D12 @ Dh @ P.D21
+    A, B2, C2 = P.A, P.B2, P.C2
+    B1, C1, D11, D12, D21, Gw, Gz = _channel(P, w, z, gamma, form)
+    Dc = D11 + D12 @ Dh @ D21
     AY = A @ Y + B2 @ Ch
     XA = X @ A + Bh @ C2
-    tail = cp.bmat([[-gamma * np.eye(nw), Dc.T], [Dc, -gamma * np.eye(nz)]])
-    r1 = cp.hstack([B1 + B2 @ Dh @ P.D21, (C1 @ Y + P.D12 @ Ch).T])
-    r2 = cp.hstack([X @ B1 + Bh @ P.D21, (C1 + P.D12 @ Dh @ C2).T])
+    tail = cp.bmat([[-Gw, Dc.T], [Dc, -Gz]])
+    r1 = cp.hstack([B1 + B2 @ Dh @ D21, (C1 @ Y + D12 @ Ch).T])
+    r2 = cp.hstack([X @ B1 + Bh @ D21, (C1 + D12 @ Dh @ C2).T])
     out = []
     for top, r in ((AY + AY.T, r1), (XA + XA.T, r2)):
         M = cp.bmat([[top, r], [r.T, tail]])
@@ -338,7 +351,7 @@ def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma):
     return tuple(out)
 
 
-def free_block(P, X, Y, Bh, Ch, Dh, gamma):
+def free_block(P, X, Y, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
     """Â for solved X, Y, B̂, Ĉ, D̂ of ``split_hinf_lmis``.
 
     With the LMI's rows ordered (ξ1, ξ2, r), r = (w, z), the (ξ2, ξ1) block
@@ -354,18 +367,22 @@ def free_block(P, X, Y, Bh, Ch, Dh, gamma):
         The solved variables.
     gamma : float
         The bound.
+    w, z : list of int, optional
+        The channel; all when omitted.
+    form : str
+        ``symmetric`` or ``mixed``, as in ``hinf_lmi``.
 
     Returns
     -------
     ndarray
         Â.
     """
-    nw, nz = len(P.w), len(P.z)
-    A, B1, B2, C1, C2 = P.A, P.B1, P.B2, P.C1, P.C2
-    Dc = P.D11 + P.D12 @ Dh @ P.D21
-    Mrr = np.block([[-gamma * np.eye(nw), Dc.T], [Dc, -gamma * np.eye(nz)]])
-    M1r = np.hstack([B1 + B2 @ Dh @ P.D21, (C1 @ Y + P.D12 @ Ch).T])
-    M2r = np.hstack([X @ B1 + Bh @ P.D21, (C1 + P.D12 @ Dh @ C2).T])
+    A, B2, C2 = P.A, P.B2, P.C2
+    B1, C1, D11, D12, D21, Gw, Gz = _channel(P, w, z, gamma, form)
+    Dc = D11 + D12 @ Dh @ D21
+    Mrr = np.block([[-Gw, Dc.T], [Dc, -Gz]])
+    M1r = np.hstack([B1 + B2 @ Dh @ D21, (C1 @ Y + D12 @ Ch).T])
+    M2r = np.hstack([X @ B1 + Bh @ D21, (C1 + D12 @ Dh @ C2).T])
     K = M2r @ np.linalg.solve(Mrr, M1r.T)
     return K - (A + B2 @ Dh @ C2).T
 

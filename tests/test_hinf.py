@@ -137,6 +137,20 @@ def test_order_20_rotor_plant_against_riccati():
     assert d.gamma_achieved <= d.gamma_bound * (1 + 1e-3)
 
 
+@pytest.mark.parametrize("gain", [1.0, 300.0])
+def test_mixed_design_at_large_gamma(gain):
+    # z scaled up: γ and the H2 norm scale with it and the controller does not change;
+    # before the mixed LMIs were normalised by γ, bounds in the hundreds failed
+    P = random_plant(1)
+    big = from_matrices(dict(A=P.A, B1=P.B1, B2=P.B2, C1=gain * P.C1, C2=P.C2,
+                             D12=gain * P.D12, D21=P.D21))
+    d = h2hinf(big, h2_z=[0])
+    assert d.passed, d.checks
+    ref = h2hinf(P, h2_z=[0])
+    assert d.gamma_bound == pytest.approx(gain * ref.gamma_bound, rel=2e-3)
+    assert d.h2_norm <= d.h2_bound * (1 + 1e-3)
+
+
 def test_infeasible_bound_is_a_named_error():
     P = random_plant(0)
     gamma = 0.5 * hinf(P, baseline=False).gamma_optimal

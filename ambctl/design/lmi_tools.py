@@ -135,7 +135,10 @@ def solve(problem, what: str, solvers=SOLVERS, options=None) -> None:
                 warnings.simplefilter("ignore", UserWarning)
                 problem.solve(solver=solver, **{**SOLVER_OPTIONS.get(solver, {}),
                                                 **(options or {}).get(solver, {})})
-        except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
+        except cp.error.SolverError:
+            last = f"{solver} stopped on a numerical error"
+            continue
+        except (ValueError, ArithmeticError) as exc:
             last = f"{solver}: {exc}"
             continue
         # an inaccurate optimum is accepted: every result is verified downstream on the

@@ -78,7 +78,22 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
                           f"(the mixed H2/H∞ LMIs are infeasible): raise the bound")
     timings["solve_gamma"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    trace_opt, Xo, Yo = _mixed_sdp(Pb, gamma, w2, z2)
+    # z scaled by 1/γ: the bound becomes 1 and the mixed normalisation's -γ²I block -I;
+    # and the states by √γ (x = √γ x~), which keeps the solutions balanced: the symmetric
+    # LMIs' R = S = diag(σ) become γ diag(σ) and diag(σ)/γ in the z-scaled mixed ones,
+    # and equal again after it. Unscaled, plants with γ in the hundreds failed. K (y to
+    # u) is unchanged by both; sqrt(trace W) × h2_unit is the H2 bound of P itself
+    r = np.sqrt(gamma)
+    Pb = replace(Pb, B1=Pb.B1 / r, B2=Pb.B2 / r, C1=Pb.C1 / r, C2=Pb.C2 * r,
+                 D11=Pb.D11 / gamma, D12=Pb.D12 / gamma)
+    h2_unit = gamma * np.sqrt(alpha)
+    try:
+        trace_opt, Xo, Yo = _mixed_sdp(Pb, 1.0, w2, z2)
+    except DesignError as exc:
+        if "infeasible" in str(exc):
+            raise
+        raise DesignError(f"H2/H∞: {exc}; the pure H∞ design (type: hinf) may still "
+                          f"work, or a larger bound (gamma_factor)") from None
     timings["solve_mixed"] = time.perf_counter() - t0
     # as for H∞: at the optimum I - XY is nearly singular, so relax the H2 bound, balance
     # on the optimum's X and Y, re-solve with one of them kept there for the largest
@@ -93,7 +108,8 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
         for fixed in ("Y", "X"):
             try:
                 _, X, Y, Ah, Bh, Ch, Dh = _mixed_sdp(
-                    Pc, gamma, w2, z2, trace_bound=trace_opt * (1 + step) ** 2, sigma=sigma_c, fixed=fixed)
+                    Pc, 1.0, w2, z2, trace_bound=trace_opt * (1 + step) ** 2,
+                    sigma=sigma_c, fixed=fixed)
             except DesignError as exc:
                 last = str(exc)
                 continue
@@ -102,10 +118,11 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
             Dk = np.where(np.abs(Dk) < 1e-12 * max(1.0, np.abs(Dk).max()), 0.0, Dk)
             K = OutputController(Ak, Bk, Ck, Dk, inputs=P.y, outputs=P.u)
             relaxed = (f"H2 bound relaxed by {step:.0%} from the LMI optimum "
-                       f"{np.sqrt(trace_opt * alpha):.6g} for a well-conditioned controller")
+                       f"{np.sqrt(trace_opt) * h2_unit:.6g} for a well-conditioned "
+                       f"controller")
             design = evaluate("h2hinf", "lmi", P, K, gamma_bound=gamma,
                               gamma_optimal=gam_opt, h2_channel=(w2, z2),
-                              h2_bound=float(np.sqrt(trace_opt * alpha) * (1 + step)),
+                              h2_bound=float(np.sqrt(trace_opt) * h2_unit * (1 + step)),
                               notes=[*notes, relaxed],
                               timings=timings)
             if design.passed:
@@ -167,6 +184,9 @@ def _mixed_sdp(Pb, gamma, w2, z2, *, trace_bound=None, sigma=None, fixed="Y"):
         Ah = free_block(Pb, Xv, Yv, Bh.value, Ch.value, Dh.value, gamma, form="mixed")
         return float(np.trace(W.value)), Xv, Yv, Ah, Bh.value, Ch.value, Dh.value
     # CLARABEL's default tolerances: at the γ step's looser ones the H2 bound stopped
-    # 4 % above the optimum on the order-20 rotor plant (measured)
-    solve(cp.Problem(cp.Minimize(cp.trace(W)), cons), "mixed H2/H∞ LMIs")
+    # 4 % above the optimum on the order-20 rotor plant (measured). CLARABEL only: where
+    # it stopped on a numerical error (random plants with γ in the thousands), SCS
+    # returned a negative trace(W) after 20 000 iterations
+    solve(cp.Problem(cp.Minimize(cp.trace(W)), cons), "mixed H2/H∞ LMIs",
+          solvers=("CLARABEL",))
     return float(np.trace(W.value)), X.value, Y.value

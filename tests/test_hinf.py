@@ -151,6 +151,32 @@ def test_mixed_design_at_large_gamma(gain):
     assert d.h2_norm <= d.h2_bound * (1 + 1e-3)
 
 
+def wide_random_plant(seed: int):
+    """Random regular plants of order 3-8 with 1-2 inputs of each kind; with these
+    seeds their optimal γ lies between 450 and 1.3e4."""
+    rng = np.random.default_rng(seed)
+    n, nw, nu, ny, nz = (int(rng.integers(3, 9)), *(int(rng.integers(1, 3)) for _ in range(4)))
+    A, B1, B2 = rng.normal(size=(n, n)), rng.normal(size=(n, nw)), rng.normal(size=(n, nu))
+    C1 = np.vstack([rng.normal(size=(nz, n)), np.zeros((nu, n))])
+    C2 = rng.normal(size=(ny, n))
+    return from_matrices(dict(
+        A=A, B1=np.hstack([B1, np.zeros((n, ny))]), B2=B2, C1=C1, C2=C2,
+        D12=np.vstack([np.zeros((nz, nu)), np.eye(nu)]),
+        D21=np.hstack([np.zeros((ny, nw)), np.eye(ny)]))), list(range(nz))
+
+
+@pytest.mark.parametrize("seed", [0, 5, 17, 18])
+def test_mixed_design_on_random_plants_with_large_gamma(seed):
+    # these failed (CLARABEL numerical errors) before the mixed LMIs were normalised
+    P, z2 = wide_random_plant(seed)
+    pure = hinf(P, baseline=False)
+    assert pure.gamma_optimal > 400
+    d = h2hinf(P, gamma=1.2 * pure.gamma_optimal, h2_z=z2)
+    assert d.passed, d.checks
+    assert d.gamma_achieved <= d.gamma_bound * (1 + 1e-3)
+    assert d.h2_norm <= d.h2_bound * (1 + 1e-3)
+
+
 def test_infeasible_bound_is_a_named_error():
     P = random_plant(0)
     gamma = 0.5 * hinf(P, baseline=False).gamma_optimal

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
@@ -412,7 +413,8 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
         raise DesignError("H∞ (lmi): D22 must be zero (the plant's u must not reach y "
                           "directly); use method: riccati")
     t0 = time.perf_counter()
-    Pb, alpha, sigma, gam_opt = optimal_gamma(P)
+    opt = optimal_gamma(P)
+    Pb, alpha, sigma, gam_opt = opt.plant, opt.alpha, opt.sigma, opt.gamma
     timings["solve_gamma"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     K, gamma, tried = _reconstruct(P, Pb, gam_opt, gamma_margin, sigma, alpha)
@@ -427,11 +429,38 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
 #: CLARABEL's tolerances for the γ minimisation: 1e-5 on the gap instead of 1e-8 stops
 #: it about 20 iterations earlier on rotor plants, with γ within 0.1 % of the tighter
 #: solve (measured; the controller is built at a bound backed off by 1-2 % anyway)
-GAMMA_TOLERANCES = {"CLARABEL": {"tol_gap_rel": 1e-5, "tol_gap_abs": 1e-6,
-                                 "tol_feas": 1e-6}}
+GAMMA_TOLERANCES = MappingProxyType({"CLARABEL": MappingProxyType(
+    {"tol_gap_rel": 1e-5, "tol_gap_abs": 1e-6, "tol_feas": 1e-6})})
 
 
-def optimal_gamma(P: GeneralizedPlant):
+@dataclass(frozen=True)
+class GammaOptimum:
+    """The smallest γ of the projection LMIs, and the plant scaled for the solver.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The plant, scaled (frequency) and transformed (states) so that the optimum's R
+        and S are both diag(σ); the same K(s) serves it and the original plant once
+        ``lmi_tools.unscale_controller`` has undone the frequency scale.
+    alpha : float
+        The frequency scale [rad/s]: the plant is P(α s).
+    sigma : ndarray
+        The diagonal of the balanced R and S.
+    gamma : float
+        The optimal γ (the H∞ norm is unchanged by the scalings).
+    """
+
+    plant: GeneralizedPlant
+    alpha: float
+    sigma: np.ndarray
+    gamma: float
+
+    def __post_init__(self):
+        _freeze(self)
+
+
+def optimal_gamma(P: GeneralizedPlant) -> GammaOptimum:
     """The smallest γ of the projection LMIs, on a plant scaled for the solver.
 
     Steps (each a state similarity or a frequency scaling, so the H∞ norm is
@@ -448,8 +477,7 @@ def optimal_gamma(P: GeneralizedPlant):
 
     Returns
     -------
-    tuple
-        (the scaled plant, the frequency scale α [rad/s], σ, the optimal γ).
+    GammaOptimum
     """
     Pb, _ = balance(P)      # state similarities: K (from y to u) is the same for P
     Pb, alpha = frequency_scale(Pb)
@@ -460,7 +488,7 @@ def optimal_gamma(P: GeneralizedPlant):
         Pb, sigma = lyapunov_balance(Pb, R0, S0)
     R, S, gam_opt = projection_sdp(Pb, options=GAMMA_TOLERANCES)
     Pb, sigma = lyapunov_balance(Pb, R, S)
-    return Pb, alpha, sigma, gam_opt
+    return GammaOptimum(plant=Pb, alpha=alpha, sigma=sigma, gamma=gam_opt)
 
 
 #: back-off factors (times gamma_margin) tried in turn until a controller checks out

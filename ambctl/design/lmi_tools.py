@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import replace
+from types import MappingProxyType
 
 import numpy as np
 import scipy.linalg as sla
@@ -32,14 +33,14 @@ SOLVERS = ("CLARABEL", "SCS")
 #: options per solver. CLARABEL on one thread: 90 instead of 120 ms per iteration on
 #: the order-20 projection SDP on these 2 cores (measured). Capping its iterations at 60
 #: made order-20 designs no faster and their γ 0.5 % worse.
-SOLVER_OPTIONS: dict[str, dict] = {"CLARABEL": {"max_threads": 1}}
+SOLVER_OPTIONS = MappingProxyType({"CLARABEL": MappingProxyType({"max_threads": 1})})
 
 
 #: the conditioning SDP needs a well-centred feasible point, not an accurate optimum:
 #: a gap tolerance of 1e-3 (instead of 1e-8) halved its time on the order-20 rotor plant
 #: (1e-2 let the rebuilt spindle controller end up at its bound's tolerance)
-CONDITIONING_OPTIONS: dict[str, dict] = {
-    "CLARABEL": {"tol_gap_rel": 1e-3, "tol_gap_abs": 1e-4, "tol_feas": 1e-6}}
+CONDITIONING_OPTIONS = MappingProxyType({"CLARABEL": MappingProxyType(
+    {"tol_gap_rel": 1e-3, "tol_gap_abs": 1e-4, "tol_feas": 1e-6})})
 
 
 def balance(P):

@@ -69,7 +69,8 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
     t0 = time.perf_counter()
     # scaled and balanced as for H∞ (see hinf.optimal_gamma); the H2 norm of the
     # frequency-scaled plant is that of P divided by √α
-    Pb, alpha, _, gam_opt = optimal_gamma(P)
+    opt = optimal_gamma(P)
+    Pb, alpha, gam_opt = opt.plant, opt.alpha, opt.gamma
     if gamma is None:
         gamma = gamma_factor * gam_opt
         notes.append(f"H∞ bound = {gamma_factor:g} × the optimal γ {gam_opt:.6g}")

@@ -281,3 +281,39 @@ class SimResult:
     @property
     def passed(self) -> bool:
         return all(c.passed for c in self.checks)
+
+
+@dataclass(frozen=True)
+class OutputController:
+    """A continuous output-feedback controller u = K(s) y (the lower-LFT convention of
+    MATLAB's and python-control's hinfsyn): xk' = A xk + B y, u = C xk + D y.
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        The controller's matrices (SI: y in sensor units, u in coil currents [A]).
+    inputs : tuple of str
+        Names of y.
+    outputs : tuple of str
+        Names of u.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+    def __post_init__(self):
+        _freeze(self)
+
+    @property
+    def order(self) -> int:
+        return self.A.shape[0]
+
+    def statespace(self):
+        """The controller as a python-control StateSpace."""
+        import control as ct
+
+        return ct.ss(self.A, self.B, self.C, self.D)

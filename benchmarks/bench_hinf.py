@@ -62,7 +62,8 @@ def case(name, P, goal, repeat=REPEAT, mixed=True):
         lmi.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         # in a child process with a time limit: SLICOT may never return (order 40 here)
-        _, gam_ric, note = riccati_baseline(P)
+        baseline = riccati_baseline(P)
+        gam_ric, note = baseline.gamma, baseline.note
         ric.append(time.perf_counter() - t0)
     # correct: the verified checks pass, and the optimum agrees with Riccati when that ran
     correct = bool(d.passed and (gam_ric is None

@@ -18,8 +18,9 @@ from typer.testing import CliRunner
 from ambctl.cli import app
 from ambctl.design import hinf as hinf_module
 from ambctl.design.generalized import check_assumptions, from_matrices
-from ambctl.design.hinf import OutputController, closed_loop, h2_norm, hinf, hinf_norm
+from ambctl.design.hinf import closed_loop, h2_norm, hinf, hinf_norm
 from ambctl.design.lmi_tools import (
+    Balanced,
     free_block,
     frequency_scale,
     hinf_lmi,
@@ -71,12 +72,11 @@ def test_controller_for_the_frequency_scaled_plant_serves_the_plant():
     # P~(s) = P(αs): a controller designed for P~ and mapped back by K(s) = K~(s/α)
     # gives P the same closed-loop H∞ norm, and the H2 norm times √α
     P = random_plant(2)
-    Ps, alpha = frequency_scale(P)
+    scaled = frequency_scale(P)
+    Ps, alpha = scaled.plant, scaled.alpha
     assert alpha == pytest.approx(np.abs(np.linalg.eigvals(P.A)).max())
     d = hinf(Ps, baseline=False)
-    K = OutputController(*unscale_controller(d.controller.A, d.controller.B,
-                                             d.controller.C, d.controller.D, alpha),
-                         inputs=P.y, outputs=P.u)
+    K = unscale_controller(d.controller, alpha)
     assert hinf_norm(closed_loop(P, K)) == pytest.approx(d.gamma_achieved, rel=1e-6)
     assert h2_norm(closed_loop(P, K)[[0], [0, 1]]) == pytest.approx(
         h2_norm(closed_loop(Ps, d.controller)[[0], [0, 1]]) * np.sqrt(alpha), rel=1e-6)
@@ -111,7 +111,8 @@ def test_eliminated_block_completes_the_bounded_real_lmi():
 def test_first_sdp_scales_the_plant_when_the_riccati_balancing_cannot(monkeypatch):
     P = random_plant(0)
     ref = hinf(P, baseline=False)
-    monkeypatch.setattr(hinf_module, "riccati_balance", lambda Pb: (Pb, np.ones(Pb.order)))
+    monkeypatch.setattr(hinf_module, "riccati_balance",
+                        lambda Pb: Balanced(plant=Pb, sigma=np.ones(Pb.order), done=False))
     d = hinf(P, baseline=False)
     assert d.passed, d.checks
     assert d.gamma_optimal == pytest.approx(ref.gamma_optimal, rel=0.01)

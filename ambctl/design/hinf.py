@@ -43,7 +43,7 @@ import numpy as np
 
 from ..cost import is_stable
 from ..errors import DesignError
-from ..types import Check, _freeze
+from ..types import Check, OutputController, _freeze
 from .generalized import GeneralizedPlant, check_assumptions
 from .lmi_tools import (
     balance,
@@ -58,31 +58,6 @@ from .lmi_tools import (
 #: relative slack allowed between the recomputed H∞ norm and the bound
 GAMMA_TOLERANCE = 1e-3
 RICCATI_TIMEOUT_S = 60.0
-
-
-@dataclass(frozen=True)
-class OutputController:
-    """A continuous controller u = K(s) y: xk' = A xk + B y, u = C xk + D y."""
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
-
-    def __post_init__(self):
-        _freeze(self)
-
-    @property
-    def order(self) -> int:
-        return self.A.shape[0]
-
-    def statespace(self):
-        """The controller as a python-control StateSpace."""
-        import control as ct
-
-        return ct.ss(self.A, self.B, self.C, self.D)
 
 
 @dataclass(frozen=True)
@@ -150,7 +125,28 @@ def _nullspace(M: np.ndarray) -> np.ndarray:
     return sla.null_space(M)
 
 
-def projection_sdp(P: GeneralizedPlant, *, margin: float = 1e-8, options=None):
+@dataclass(frozen=True)
+class ProjectionSolution:
+    """A solution of the projected H∞ LMIs.
+
+    Parameters
+    ----------
+    R, S : ndarray
+        The two Lyapunov-type matrices (in the plant's states).
+    gamma : float
+        The minimised bound.
+    """
+
+    R: np.ndarray
+    S: np.ndarray
+    gamma: float
+
+    def __post_init__(self):
+        _freeze(self)
+
+
+def projection_sdp(P: GeneralizedPlant, *, margin: float = 1e-8,
+                   options=None) -> ProjectionSolution:
     """Minimise γ subject to the projected H∞ LMIs (18)-(20) in R, S.
 
     Parameters
@@ -164,8 +160,7 @@ def projection_sdp(P: GeneralizedPlant, *, margin: float = 1e-8, options=None):
 
     Returns
     -------
-    tuple
-        (R, S, γ) as ndarrays and float.
+    ProjectionSolution
     """
     import cvxpy as cp
 
@@ -191,7 +186,8 @@ def projection_sdp(P: GeneralizedPlant, *, margin: float = 1e-8, options=None):
     coupling = cp.bmat([[R, I_n], [I_n, S]])
     cons += [0.5 * (coupling + coupling.T) >> 0]
     solve(cp.Problem(cp.Minimize(g), cons), "H∞ (projection) LMIs", options=options)
-    return np.asarray(R.value), np.asarray(S.value), float(g.value)
+    return ProjectionSolution(R=np.asarray(R.value), S=np.asarray(S.value),
+                              gamma=float(g.value))
 
 
 def closed_loop(P: GeneralizedPlant, K: OutputController):
@@ -288,8 +284,27 @@ def _riccati(P: GeneralizedPlant):
     return status, value
 
 
-def riccati_baseline(P: GeneralizedPlant) -> tuple[OutputController | None, float | None, str]:
-    """The Riccati H∞ controller and its γ, or None with the reason it was skipped.
+@dataclass(frozen=True)
+class RiccatiBaseline:
+    """The Riccati H∞ design, or why there is none.
+
+    Parameters
+    ----------
+    controller : OutputController or None
+        The controller; None when skipped or failed.
+    gamma : float or None
+        Its γ (python-control ``hinfsyn``).
+    note : str
+        Empty, or why the baseline was skipped or failed.
+    """
+
+    controller: OutputController | None
+    gamma: float | None
+    note: str
+
+
+def riccati_baseline(P: GeneralizedPlant) -> RiccatiBaseline:
+    """The Riccati H∞ controller and its γ, or the reason it was skipped.
 
     Parameters
     ----------
@@ -298,17 +313,16 @@ def riccati_baseline(P: GeneralizedPlant) -> tuple[OutputController | None, floa
 
     Returns
     -------
-    tuple
-        (controller or None, γ or None, note).
+    RiccatiBaseline
     """
     violated = check_assumptions(P, "riccati")
     if violated:
-        return None, None, "Riccati baseline skipped: " + "; ".join(violated)
+        return RiccatiBaseline(None, None, "Riccati baseline skipped: " + "; ".join(violated))
     status, value = _riccati(P)
     if status != "ok":
-        return None, None, f"Riccati baseline failed: {value}"
+        return RiccatiBaseline(None, None, f"Riccati baseline failed: {value}")
     A, B, C, D, gam = value
-    return OutputController(A, B, C, D, inputs=P.y, outputs=P.u), gam, ""
+    return RiccatiBaseline(OutputController(A, B, C, D, inputs=P.y, outputs=P.u), gam, "")
 
 
 def evaluate(kind: str, method: str, P: GeneralizedPlant, K: OutputController, *,
@@ -398,8 +412,9 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
     timings: dict[str, float] = {}
     notes: list[str] = []
     t0 = time.perf_counter()
-    K_ric, gam_ric, note = riccati_baseline(P) if (baseline or method == "riccati") else \
-        (None, None, "")
+    ric = riccati_baseline(P) if (baseline or method == "riccati") else \
+        RiccatiBaseline(None, None, "")
+    K_ric, gam_ric, note = ric.controller, ric.gamma, ric.note
     timings["riccati"] = time.perf_counter() - t0
     notes.append(note)
     if method == "riccati":
@@ -479,16 +494,17 @@ def optimal_gamma(P: GeneralizedPlant) -> GammaOptimum:
     -------
     GammaOptimum
     """
-    Pb, _ = balance(P)      # state similarities: K (from y to u) is the same for P
-    Pb, alpha = frequency_scale(Pb)
-    Pb, sigma = riccati_balance(Pb)
-    if np.all(sigma == 1.0):
+    scaled = frequency_scale(balance(P))    # K (from y to u) is unchanged by the states
+    est = riccati_balance(scaled.plant)
+    Pb = est.plant
+    if not est.done:
         # no stabilising Riccati solution: a first SDP gives the scaling instead
-        R0, S0, _ = projection_sdp(Pb, options=GAMMA_TOLERANCES)
-        Pb, sigma = lyapunov_balance(Pb, R0, S0)
-    R, S, gam_opt = projection_sdp(Pb, options=GAMMA_TOLERANCES)
-    Pb, sigma = lyapunov_balance(Pb, R, S)
-    return GammaOptimum(plant=Pb, alpha=alpha, sigma=sigma, gamma=gam_opt)
+        first = projection_sdp(Pb, options=GAMMA_TOLERANCES)
+        Pb = lyapunov_balance(Pb, first.R, first.S).plant
+    sol = projection_sdp(Pb, options=GAMMA_TOLERANCES)
+    bal = lyapunov_balance(Pb, sol.R, sol.S)
+    return GammaOptimum(plant=bal.plant, alpha=scaled.alpha, sigma=bal.sigma,
+                        gamma=sol.gamma)
 
 
 #: back-off factors (times gamma_margin) tried in turn until a controller checks out
@@ -503,12 +519,11 @@ def _reconstruct(P, Pb, gam_opt, margin, sigma, alpha):
         gamma = gam_opt * (1 + step * margin)
         for fixed in ("Y", "X"):
             try:
-                Ak, Bk, Ck, Dk = unscale_controller(
-                    *conditioned_controller(Pb, gamma, sigma, fixed=fixed), alpha)
+                K = unscale_controller(conditioned_controller(Pb, gamma, sigma,
+                                                              fixed=fixed), alpha)
             except DesignError as exc:
                 last = str(exc)
                 continue
-            K = OutputController(Ak, Bk, Ck, Dk, inputs=P.y, outputs=P.u)
             if hinf_norm(closed_loop(P, K)) <= gamma * (1 + GAMMA_TOLERANCE):
                 return K, gamma, k
             last = f"the rebuilt controller missed the bound {gamma:.6g}"

@@ -21,13 +21,15 @@ References
 from __future__ import annotations
 
 import warnings
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from types import MappingProxyType
 
 import numpy as np
 import scipy.linalg as sla
 
 from ..errors import DesignError
+from ..types import OutputController, _freeze
+from .generalized import GeneralizedPlant
 
 SOLVERS = ("CLARABEL", "SCS")
 #: options per solver. CLARABEL on one thread: 90 instead of 120 ms per iteration on
@@ -43,8 +45,48 @@ CONDITIONING_OPTIONS = MappingProxyType({"CLARABEL": MappingProxyType(
     {"tol_gap_rel": 1e-3, "tol_gap_abs": 1e-4, "tol_feas": 1e-6})})
 
 
+@dataclass(frozen=True)
+class FrequencyScaled:
+    """A plant in scaled frequency, P~(s) = P(α s).
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        P~.
+    alpha : float
+        α [rad/s].
+    """
+
+    plant: GeneralizedPlant
+    alpha: float
+
+
+@dataclass(frozen=True)
+class Balanced:
+    """A plant after the state transformation that makes two Lyapunov-type solutions
+    (R-like and S-like) equal and diagonal.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The transformed plant (the original one when ``done`` is false).
+    sigma : ndarray
+        The diagonal both solutions become (ones when ``done`` is false).
+    done : bool
+        False when the solutions were not positive definite (or, for
+        ``riccati_balance``, a Riccati equation had no stabilising solution).
+    """
+
+    plant: GeneralizedPlant
+    sigma: np.ndarray
+    done: bool
+
+    def __post_init__(self):
+        _freeze(self)
+
+
 def balance(P):
-    """Balance the plant's states (a similarity: every norm is unchanged).
+    """Balance the plant's states diagonally (a similarity: every norm is unchanged).
 
     Parameters
     ----------
@@ -53,8 +95,9 @@ def balance(P):
 
     Returns
     -------
-    tuple
-        (balanced plant, the diagonal of the similarity x = diag(d) x~).
+    GeneralizedPlant
+        The plant in the states x~ = diag(d)⁻¹ x, d from LAPACK's balancing of
+        [[A, B], [C, 0]].
     """
     B = np.hstack([P.B1, P.B2])
     C = np.vstack([P.C1, P.C2])
@@ -65,7 +108,7 @@ def balance(P):
     _, (s, _) = sla.matrix_balance(big, permute=False, separate=True)
     d = s[:n]
     return replace(P, A=P.A / d[:, None] * d[None, :], B1=P.B1 / d[:, None],
-                   B2=P.B2 / d[:, None], C1=P.C1 * d[None, :], C2=P.C2 * d[None, :]), d
+                   B2=P.B2 / d[:, None], C1=P.C1 * d[None, :], C2=P.C2 * d[None, :])
 
 
 def frequency_scale(P):
@@ -73,8 +116,10 @@ def frequency_scale(P):
 
     A → A/α, B → B/√α, C → C/√α (D unchanged): the H∞ norm is unchanged, the H2 norm
     divided by √α. The LMI data then have entries of order one beside the identity
-    blocks; on an AMB rotor plant (poles from 0.4 to 1e5 rad/s) this took the first,
-    unbalanced projection solve from 30 % to ... of the optimum.
+    blocks. On the order-20 AMB rotor plant (poles from 0.4 to 1e5 rad/s) the first,
+    diagonally balanced projection solve stopped at γ = 15.9 without it and at 1.96
+    with it (optimum 1.517); after a second, Lyapunov-balanced solve, 1.523 against
+    1.5177 (measured).
 
     Parameters
     ----------
@@ -83,33 +128,31 @@ def frequency_scale(P):
 
     Returns
     -------
-    tuple
-        (the scaled plant, α [rad/s]).
+    FrequencyScaled
     """
     ev = np.abs(np.linalg.eigvals(P.A))
     alpha = float(ev.max()) if ev.size and ev.max() > 0 else 1.0
     r = 1.0 / np.sqrt(alpha)
-    return replace(P, A=P.A / alpha, B1=P.B1 * r, B2=P.B2 * r, C1=P.C1 * r,
-                   C2=P.C2 * r), alpha
+    return FrequencyScaled(plant=replace(P, A=P.A / alpha, B1=P.B1 * r, B2=P.B2 * r,
+                                         C1=P.C1 * r, C2=P.C2 * r), alpha=alpha)
 
 
-def unscale_controller(Ak, Bk, Ck, Dk, alpha: float):
+def unscale_controller(K, alpha: float):
     """The controller K(s) = K~(s/α) of the plant P(s) from K~ designed for P(αs).
 
     Parameters
     ----------
-    Ak, Bk, Ck, Dk : ndarray
-        K~'s matrices.
+    K : OutputController
+        K~.
     alpha : float
         The frequency scale of ``frequency_scale`` [rad/s].
 
     Returns
     -------
-    tuple of ndarray
-        A_K, B_K, C_K, D_K.
+    OutputController
     """
     r = np.sqrt(alpha)
-    return Ak * alpha, Bk * r, Ck * r, Dk
+    return replace(K, A=K.A * alpha, B=K.B * r, C=K.C * r)
 
 
 def solve(problem, what: str, solvers=SOLVERS, options=None) -> None:
@@ -202,7 +245,7 @@ def hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
 
 
 def controller_from_variables(P, X, Y, Ah, Bh, Ch, Dh):
-    """The controller (A_K, B_K, C_K, D_K) from the change of variables.
+    """The controller from the change of variables.
 
     U V' = I - XY is split by an SVD into equally scaled factors.
 
@@ -215,8 +258,8 @@ def controller_from_variables(P, X, Y, Ah, Bh, Ch, Dh):
 
     Returns
     -------
-    tuple of ndarray
-        A_K, B_K, C_K, D_K.
+    OutputController
+        u = K(s) y for P (and for every plant P is a state transformation of).
     """
     n = P.order
     Uu, sv, Vt = np.linalg.svd(np.eye(n) - X @ Y)
@@ -229,7 +272,7 @@ def controller_from_variables(P, X, Y, Ah, Bh, Ch, Dh):
     Bk = np.linalg.solve(U, Bh - X @ B2 @ Dk)
     Ak = np.linalg.solve(U, Ah - X @ (A + B2 @ Dk @ C2) @ Y - U @ Bk @ C2 @ Y
                          - X @ B2 @ Ck @ V.T) @ Vinv_t
-    return Ak, Bk, Ck, Dk
+    return OutputController(Ak, Bk, Ck, Dk, inputs=P.y, outputs=P.u)
 
 
 def riccati_balance(P, eps: float = 1e-8):
@@ -248,9 +291,8 @@ def riccati_balance(P, eps: float = 1e-8):
 
     Returns
     -------
-    tuple
-        As ``lyapunov_balance``; P itself and σ = 1 if a Riccati equation has no
-        stabilising solution.
+    Balanced
+        Not ``done`` if a Riccati equation has no stabilising solution.
     """
     A, B1, B2, C1, C2 = P.A, P.B1, P.B2, P.C1, P.C2
     n = P.order
@@ -264,9 +306,9 @@ def riccati_balance(P, eps: float = 1e-8):
         Xc = care(A, B2, C1.T @ C1, P.D12.T @ P.D12, C1.T @ P.D12)
         Yf = care(A.T, C2.T, B1 @ B1.T, P.D21 @ P.D21.T, B1 @ P.D21.T)
     except (np.linalg.LinAlgError, ValueError):
-        return P, np.ones(n)
+        return Balanced(plant=P, sigma=np.ones(n), done=False)
     if not (np.all(np.isfinite(Xc)) and np.all(np.isfinite(Yf))):
-        return P, np.ones(n)
+        return Balanced(plant=P, sigma=np.ones(n), done=False)
     scale = eps * max(np.abs(Xc).max(), np.abs(Yf).max(), 1e-300)
     return lyapunov_balance(P, Yf + scale * np.eye(n), Xc + scale * np.eye(n))
 
@@ -284,23 +326,24 @@ def lyapunov_balance(P, R, S):
 
     Returns
     -------
-    tuple
-        (the transformed plant, x = T x~, and σ: the diagonal R and S become); P itself
-        and σ = 1 if R or S is not positive definite.
+    Balanced
+        The plant in x~ = T⁻¹ x and σ; not ``done`` if R or S is not positive
+        definite.
     """
     R, S = 0.5 * (R + R.T), 0.5 * (S + S.T)
     n = R.shape[0]
     try:
         L = np.linalg.cholesky(R)
     except np.linalg.LinAlgError:
-        return P, np.ones(n)
+        return Balanced(plant=P, sigma=np.ones(n), done=False)
     w, U = np.linalg.eigh(L.T @ S @ L)
     if np.any(w <= 0):
-        return P, np.ones(n)
+        return Balanced(plant=P, sigma=np.ones(n), done=False)
     T = L @ U @ np.diag(w ** -0.25)
     Ti = np.linalg.inv(T)
-    return replace(P, A=Ti @ P.A @ T, B1=Ti @ P.B1, B2=Ti @ P.B2, C1=P.C1 @ T,
-                   C2=P.C2 @ T), np.sqrt(w)
+    return Balanced(plant=replace(P, A=Ti @ P.A @ T, B1=Ti @ P.B1, B2=Ti @ P.B2,
+                                  C1=P.C1 @ T, C2=P.C2 @ T),
+                    sigma=np.sqrt(w), done=True)
 
 
 def _channel(P, w, z, gamma, form):
@@ -424,8 +467,8 @@ def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
 
     Returns
     -------
-    tuple of ndarray
-        A_K, B_K, C_K, D_K.
+    OutputController
+        For P (in P's frequency scale).
     """
     import cvxpy as cp
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import DesignError
 from .generalized import GeneralizedPlant, check_assumptions
-from .hinf import GAMMA_TOLERANCE, HinfDesign, OutputController, evaluate, optimal_gamma
+from .hinf import GAMMA_TOLERANCE, HinfDesign, evaluate, optimal_gamma
 from .lmi_tools import (
     CONDITIONING_OPTIONS,
     controller_from_variables,
@@ -100,7 +100,8 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
     # on the optimum's X and Y, re-solve with one of them kept there for the largest
     # margin, then rebuild and verify
     t0 = time.perf_counter()
-    Pc, sigma_c = lyapunov_balance(Pb, Yo, Xo)
+    bal = lyapunov_balance(Pb, Yo, Xo)
+    Pc, sigma_c = bal.plant, bal.sigma
     last = None
     for step in (0.02, 0.05, 0.1, 0.25, 0.5):
         # either side kept fixed: which gives the lower H2 norm differs from plant to
@@ -114,10 +115,10 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
             except DesignError as exc:
                 last = str(exc)
                 continue
-            Ak, Bk, Ck, Dk = unscale_controller(
-                *controller_from_variables(Pc, X, Y, Ah, Bh, Ch, Dh), alpha)
-            Dk = np.where(np.abs(Dk) < 1e-12 * max(1.0, np.abs(Dk).max()), 0.0, Dk)
-            K = OutputController(Ak, Bk, Ck, Dk, inputs=P.y, outputs=P.u)
+            K = unscale_controller(controller_from_variables(Pc, X, Y, Ah, Bh, Ch, Dh),
+                                   alpha)
+            K = replace(K, D=np.where(np.abs(K.D) < 1e-12 * max(1.0, np.abs(K.D).max()),
+                                      0.0, K.D))
             relaxed = (f"H2 bound relaxed by {step:.0%} from the LMI optimum "
                        f"{np.sqrt(trace_opt) * h2_unit:.6g} for a well-conditioned "
                        f"controller")

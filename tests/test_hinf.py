@@ -118,6 +118,16 @@ def test_first_sdp_scales_the_plant_when_the_riccati_balancing_cannot(monkeypatc
     assert d.gamma_optimal == pytest.approx(ref.gamma_optimal, rel=0.01)
 
 
+def test_solution_that_cannot_be_balanced_is_a_named_error(monkeypatch):
+    # an inaccurate solve whose R or S is not positive definite: no controller is built
+    # from it (the fixed-side conditioning would otherwise assume R = S = I)
+    monkeypatch.setattr(hinf_module, "lyapunov_balance",
+                        lambda Pb, R, S: Balanced(plant=Pb, sigma=np.ones(Pb.order),
+                                                  done=False))
+    with pytest.raises(DesignError, match="not positive definite"):
+        hinf(random_plant(0), baseline=False)
+
+
 def test_order_20_rotor_plant_against_riccati():
     # the benchmark's order-20 plant (planar AMB rotor, 8 modes, W1 and W2 of the
     # spindle configs): LMI optimum within 1 % of the Riccati γ, rebuilt controller

@@ -503,6 +503,10 @@ def optimal_gamma(P: GeneralizedPlant) -> GammaOptimum:
         Pb = lyapunov_balance(Pb, first.R, first.S).plant
     sol = projection_sdp(Pb, options=GAMMA_TOLERANCES)
     bal = lyapunov_balance(Pb, sol.R, sol.S)
+    if not bal.done:
+        raise DesignError(f"H∞ (lmi): the solver's R and S at γ = {sol.gamma:.6g} are not "
+                          f"positive definite (an inaccurate solve); no controller can be "
+                          f"built from them")
     return GammaOptimum(plant=bal.plant, alpha=scaled.alpha, sigma=bal.sigma,
                         gamma=sol.gamma)
 

@@ -101,6 +101,9 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
     # margin, then rebuild and verify
     t0 = time.perf_counter()
     bal = lyapunov_balance(Pb, Yo, Xo)
+    if not bal.done:
+        raise DesignError("H2/H∞: the solver's X and Y are not positive definite (an "
+                          "inaccurate solve); no controller can be built from them")
     Pc, sigma_c = bal.plant, bal.sigma
     last = None
     for step in (0.02, 0.05, 0.1, 0.25, 0.5):

@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from types import MappingProxyType
 
 import numpy as np
 
@@ -46,6 +45,7 @@ from ..errors import DesignError
 from ..types import Check, OutputController, _freeze
 from .generalized import GeneralizedPlant, check_assumptions
 from .lmi_tools import (
+    GAMMA_TOLERANCES,
     balance,
     conditioned_controller,
     frequency_scale,
@@ -439,13 +439,6 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
                      f"{tried - 1} larger back-off(s) from the LMI optimum {gam_opt:.6g}")
     return evaluate("hinf", "lmi", P, K, gamma_bound=gamma, gamma_optimal=gam_opt,
                     gamma_riccati=gam_ric, notes=notes, timings=timings)
-
-
-#: CLARABEL's tolerances for the γ minimisation: 1e-5 on the gap instead of 1e-8 stops
-#: it about 20 iterations earlier on rotor plants, with γ within 0.1 % of the tighter
-#: solve (measured; the controller is built at a bound backed off by 1-2 % anyway)
-GAMMA_TOLERANCES = MappingProxyType({"CLARABEL": MappingProxyType(
-    {"tol_gap_rel": 1e-5, "tol_gap_abs": 1e-6, "tol_feas": 1e-6})})
 
 
 @dataclass(frozen=True)

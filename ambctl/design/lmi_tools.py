@@ -36,8 +36,11 @@ SOLVERS = ("CLARABEL", "SCS")
 #: the order-20 projection SDP on these 2 cores (measured). Capping its iterations at 60
 #: made order-20 designs no faster and their γ 0.5 % worse.
 SOLVER_OPTIONS = MappingProxyType({"CLARABEL": MappingProxyType({"max_threads": 1})})
-
-
+#: CLARABEL's tolerances for the γ minimisation: 1e-5 on the gap instead of 1e-8 stops
+#: it about 20 iterations earlier on rotor plants, with γ within 0.1 % of the tighter
+#: solve (measured; the controller is built at a bound backed off by 1-2 % anyway)
+GAMMA_TOLERANCES = MappingProxyType({"CLARABEL": MappingProxyType(
+    {"tol_gap_rel": 1e-5, "tol_gap_abs": 1e-6, "tol_feas": 1e-6})})
 #: the conditioning SDP needs a well-centred feasible point, not an accurate optimum:
 #: a gap tolerance of 1e-3 (instead of 1e-8) halved its time on the order-20 rotor plant
 #: (1e-2 let the rebuilt spindle controller end up at its bound's tolerance)

@@ -328,11 +328,15 @@ def text_summary(result: RunResult) -> str:
     for kind, ev in result.designs.items():
         if not hasattr(ev, "cost"):
             full = next((c for c in ev.checks if c.name == "full_model_stable"), None)
+            h2 = (f"{ev.h2_norm:.5g}" if np.isfinite(ev.h2_norm) or not ev.checks[0].passed
+                  else "inf (direct feedthrough)")
+            optimum = "LMI optimum" if ev.method == "lmi" else "optimum"
             lines.append(f"{kind:<10} {'yes' if ev.checks[0].passed else 'NO':<7} "
                          f"{float(np.max(ev.poles.real)):19.4g}  γ = {ev.gamma_achieved:.5g}"
-                         f" (bound {ev.gamma_bound:.5g}, LMI optimum {ev.gamma_optimal:.5g}"
-                         + (f", Riccati {ev.gamma_riccati:.5g}" if ev.gamma_riccati else "")
-                         + f"), H2 = {ev.h2_norm:.5g}, order {ev.controller.order}"
+                         f" (bound {ev.gamma_bound:.5g}, {optimum} {ev.gamma_optimal:.5g}"
+                         + (f", Riccati {ev.gamma_riccati:.5g}"
+                            if ev.gamma_riccati and ev.method == "lmi" else "")
+                         + f"), H2 = {h2}, order {ev.controller.order}"
                          + (f"; full model {'stable' if full.passed else 'UNSTABLE'}"
                             if full else ""))
             continue

@@ -240,6 +240,22 @@ def test_spindle_hinf_lmi_against_riccati_and_on_the_full_model(tmp_path):
         assert (out / png).read_bytes()[:4] == b"\x89PNG"
 
 
+def test_spindle_riccati_method_backs_off_from_the_optimum(tmp_path):
+    # python-control's hinfsyn returns the controller at its γ estimate; on the spindle
+    # that one has a pole at -1.4e14 rad/s and an unstable loop (measured). The riccati
+    # method rebuilds at the backed-off bound with SLICOT's suboptimal mode instead
+    out = tmp_path / "ric"
+    res = CliRunner().invoke(app, ["design", str(CONFIGS / "sivrioglu_hinf.yaml"),
+                                   "--set", "controller.method=riccati", "--out", str(out)])
+    assert res.exit_code == 0, res.stderr
+    d = json.loads((out / "design.json").read_text())
+    h = d["hinf"]
+    assert h["gamma_bound"] == pytest.approx(1.02 * h["gamma_optimal"], rel=1e-9)
+    assert h["gamma"] <= h["gamma_bound"] * (1 + 1e-3)
+    assert d["closed_loop"]["stable"] and d["full_model"]["stable"]
+    assert np.abs(np.linalg.eigvals(np.array(d["controller"]["A"]))).max() < 1e6
+
+
 @pytest.mark.slow
 def test_spindle_mixed_design_side_by_side(tmp_path):
     out = tmp_path / "mixed"

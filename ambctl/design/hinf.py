@@ -254,16 +254,32 @@ def h2_norm(sys) -> float:
                          print_warning=False))
 
 
-def _riccati(P: GeneralizedPlant):
-    """python-control's hinfsyn in a forked child with a time limit."""
+def _riccati(P: GeneralizedPlant, margin: float):
+    """python-control's hinfsyn in a forked child with a time limit, then SLICOT's
+    suboptimal controller at γ backed off from its optimum."""
     import multiprocessing as mp
 
     def work(conn):
         import control as ct
+        from slycot import sb10ad
         try:
-            K, _, gam, _ = ct.hinfsyn(P.statespace(), len(P.y), len(P.u))
-            conn.send(("ok", (np.asarray(K.A), np.asarray(K.B), np.asarray(K.C),
-                              np.asarray(K.D), float(gam))))
+            sys = P.statespace()
+            _, _, gam, _ = ct.hinfsyn(sys, len(P.y), len(P.u))
+            # hinfsyn's own controller is the one at its γ estimate, where the Riccati
+            # solutions blow up: on the spindle its poles reached -1.4e14 rad/s and the
+            # loop was unstable. SB10AD's suboptimal mode (job 4; python-control has no
+            # call for it) at a backed-off γ gives a well-conditioned one
+            for step in BACKOFF_STEPS:
+                bound = float(gam) * (1 + step * margin)
+                Ak, Bk, Ck, Dk = sb10ad(sys.nstates, sys.ninputs, sys.noutputs, len(P.u),
+                                        len(P.y), bound, sys.A, sys.B, sys.C, sys.D,
+                                        job=4)[1:5]
+                K = ct.ss(Ak, Bk, Ck, Dk)
+                if hinf_norm(sys.lft(K, nu=len(P.u), ny=len(P.y))) <= \
+                        bound * (1 + GAMMA_TOLERANCE):
+                    break
+            conn.send(("ok", (np.asarray(Ak), np.asarray(Bk), np.asarray(Ck),
+                              np.asarray(Dk), float(gam), bound)))
         except Exception as exc:  # slycot's own error types
             conn.send(("error", str(exc).strip().splitlines()[0] if str(exc).strip()
                        else type(exc).__name__))
@@ -301,15 +317,20 @@ class RiccatiBaseline:
     controller: OutputController | None
     gamma: float | None
     note: str
+    gamma_bound: float | None = None
 
 
-def riccati_baseline(P: GeneralizedPlant) -> RiccatiBaseline:
-    """The Riccati H∞ controller and its γ, or the reason it was skipped.
+def riccati_baseline(P: GeneralizedPlant, *, gamma_margin: float = 0.02) -> RiccatiBaseline:
+    """The Riccati H∞ optimum γ and a controller at a backed-off bound, or the reason
+    there is none.
 
     Parameters
     ----------
     P : GeneralizedPlant
         The plant.
+    gamma_margin : float
+        Relative back-off from the optimal γ for the controller (times 1, 2.5, 5, ...
+        while the rebuilt loop misses its bound, as for the LMI method).
 
     Returns
     -------
@@ -318,11 +339,12 @@ def riccati_baseline(P: GeneralizedPlant) -> RiccatiBaseline:
     violated = check_assumptions(P, "riccati")
     if violated:
         return RiccatiBaseline(None, None, "Riccati baseline skipped: " + "; ".join(violated))
-    status, value = _riccati(P)
+    status, value = _riccati(P, gamma_margin)
     if status != "ok":
         return RiccatiBaseline(None, None, f"Riccati baseline failed: {value}")
-    A, B, C, D, gam = value
-    return RiccatiBaseline(OutputController(A, B, C, D, inputs=P.y, outputs=P.u), gam, "")
+    A, B, C, D, gam, bound = value
+    return RiccatiBaseline(OutputController(A, B, C, D, inputs=P.y, outputs=P.u), gam, "",
+                           gamma_bound=bound)
 
 
 def evaluate(kind: str, method: str, P: GeneralizedPlant, K: OutputController, *,
@@ -412,8 +434,8 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
     timings: dict[str, float] = {}
     notes: list[str] = []
     t0 = time.perf_counter()
-    ric = riccati_baseline(P) if (baseline or method == "riccati") else \
-        RiccatiBaseline(None, None, "")
+    ric = riccati_baseline(P, gamma_margin=gamma_margin) \
+        if (baseline or method == "riccati") else RiccatiBaseline(None, None, "")
     K_ric, gam_ric, note = ric.controller, ric.gamma, ric.note
     timings["riccati"] = time.perf_counter() - t0
     notes.append(note)
@@ -421,7 +443,7 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
         if K_ric is None:
             raise DesignError(note.replace("baseline skipped", "design impossible")
                               .replace("baseline failed", "design failed"))
-        return evaluate("hinf", "riccati", P, K_ric, gamma_bound=gam_ric,
+        return evaluate("hinf", "riccati", P, K_ric, gamma_bound=ric.gamma_bound,
                         gamma_optimal=gam_ric, gamma_riccati=gam_ric, notes=notes,
                         timings=timings)
     if np.any(P.D22 != 0):

@@ -33,7 +33,10 @@ def plant():
 
 def test_riccati_gamma_is_the_published_one(plant):
     d = hinf(plant, method="riccati")
-    assert d.gamma_achieved == pytest.approx(1.37, abs=0.005)
+    # the book's 1.37 is the optimal γ; the controller is built at 2 % above it
+    assert d.gamma_optimal == pytest.approx(1.37, abs=0.005)
+    assert d.gamma_bound == pytest.approx(1.02 * d.gamma_optimal, rel=1e-9)
+    assert d.gamma_achieved <= d.gamma_bound * (1 + 1e-3)
     assert d.passed
 
 

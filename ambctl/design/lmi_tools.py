@@ -200,8 +200,9 @@ def solve(problem, what: str, solvers=SOLVERS, options=None) -> None:
     raise DesignError(f"the {what} could not be solved ({last})")
 
 
-def hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
-    """The bounded-real LMI in the change of variables (must be made < 0).
+def hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma, form="symmetric"):
+    """The bounded-real LMI in the change of variables (must be made < 0); the SDPs
+    use it with Â eliminated (``split_hinf_lmis``).
 
     ``form="symmetric"`` has -γI on both the w and the z block (as the projection LMIs);
     ``form="mixed"`` has -I on w and -γ²I on z, the normalisation in which the H∞
@@ -216,8 +217,6 @@ def hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
         The variables (see the module docstring).
     gamma : float or cvxpy expression
         The bound.
-    w, z : list of int, optional
-        The channel (rows of w and z); all when omitted.
     form : str
         ``symmetric`` or ``mixed`` (see above).
 
@@ -228,12 +227,9 @@ def hinf_lmi(P, X, Y, Ah, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
     """
     import cvxpy as cp
 
-    w = list(range(len(P.w))) if w is None else list(w)
-    z = list(range(len(P.z))) if z is None else list(z)
-    A, B2, C2 = P.A, P.B2, P.C2
-    B1, D21 = P.B1[:, w], P.D21[:, w]
-    C1, D12, D11 = P.C1[z], P.D12[z], P.D11[np.ix_(z, w)]
-    nw, nz = len(w), len(z)
+    A, B1, B2, C1, C2 = P.A, P.B1, P.B2, P.C1, P.C2
+    D11, D12, D21 = P.D11, P.D12, P.D21
+    nw, nz = len(P.w), len(P.z)
     AY = A @ Y + B2 @ Ch
     XA = X @ A + Bh @ C2
     A0 = A + B2 @ Dh @ C2
@@ -349,16 +345,20 @@ def lyapunov_balance(P, R, S):
                     sigma=np.sqrt(w), done=True)
 
 
-def _channel(P, w, z, gamma, form):
-    """The plant's data restricted to a channel, and the LMI's (w, z) diagonal."""
-    w = list(range(len(P.w))) if w is None else list(w)
-    z = list(range(len(P.z))) if z is None else list(z)
+def _split_blocks(P, X, Y, Bh, Ch, Dh, gamma, form, hstack, bmat):
+    """The blocks of the bounded-real LMI that ``split_hinf_lmis`` and ``free_block``
+    share, rows ordered (ξ1, ξ2, r), r = (w, z): M_1r, M_2r and M_rr, built with the
+    given stacking functions (cvxpy's for the SDP, numpy's for solved values)."""
+    B1, B2, C1, C2, D12, D21 = P.B1, P.B2, P.C1, P.C2, P.D12, P.D21
     gw, gz = (gamma, gamma) if form == "symmetric" else (1.0, gamma ** 2)
-    return (P.B1[:, w], P.C1[z], P.D11[np.ix_(z, w)], P.D12[z], P.D21[:, w],
-            gw * np.eye(len(w)), gz * np.eye(len(z)))
+    Dc = P.D11 + D12 @ Dh @ D21
+    Mrr = bmat([[-gw * np.eye(len(P.w)), Dc.T], [Dc, -gz * np.eye(len(P.z))]])
+    M1r = hstack([B1 + B2 @ Dh @ D21, (C1 @ Y + D12 @ Ch).T])
+    M2r = hstack([X @ B1 + Bh @ D21, (C1 + D12 @ Dh @ C2).T])
+    return M1r, M2r, Mrr
 
 
-def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
+def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma, form="symmetric"):
     """The bounded-real LMI of ``hinf_lmi`` with Â eliminated: two LMIs that share D̂.
 
     Â enters only the (ξ2, ξ1) block, and freely, so the LMI holds for some Â iff it
@@ -374,8 +374,6 @@ def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"
         The variables (see the module docstring).
     gamma : float
         The bound.
-    w, z : list of int, optional
-        The channel; all when omitted.
     form : str
         ``symmetric`` or ``mixed``, as in ``hinf_lmi``.
 
@@ -386,22 +384,17 @@ def split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"
     """
     import cvxpy as cp
 
-    A, B2, C2 = P.A, P.B2, P.C2
-    B1, C1, D11, D12, D21, Gw, Gz = _channel(P, w, z, gamma, form)
-    Dc = D11 + D12 @ Dh @ D21
-    AY = A @ Y + B2 @ Ch
-    XA = X @ A + Bh @ C2
-    tail = cp.bmat([[-Gw, Dc.T], [Dc, -Gz]])
-    r1 = cp.hstack([B1 + B2 @ Dh @ D21, (C1 @ Y + D12 @ Ch).T])
-    r2 = cp.hstack([X @ B1 + Bh @ D21, (C1 + D12 @ Dh @ C2).T])
+    M1r, M2r, Mrr = _split_blocks(P, X, Y, Bh, Ch, Dh, gamma, form, cp.hstack, cp.bmat)
+    AY = P.A @ Y + P.B2 @ Ch
+    XA = X @ P.A + Bh @ P.C2
     out = []
-    for top, r in ((AY + AY.T, r1), (XA + XA.T, r2)):
-        M = cp.bmat([[top, r], [r.T, tail]])
+    for top, r in ((AY + AY.T, M1r), (XA + XA.T, M2r)):
+        M = cp.bmat([[top, r], [r.T, Mrr]])
         out.append(0.5 * (M + M.T))
     return tuple(out)
 
 
-def free_block(P, X, Y, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
+def free_block(P, X, Y, Bh, Ch, Dh, gamma, form="symmetric"):
     """Â for solved X, Y, B̂, Ĉ, D̂ of ``split_hinf_lmis``.
 
     With the LMI's rows ordered (ξ1, ξ2, r), r = (w, z), the (ξ2, ξ1) block
@@ -417,8 +410,6 @@ def free_block(P, X, Y, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
         The solved variables.
     gamma : float
         The bound.
-    w, z : list of int, optional
-        The channel; all when omitted.
     form : str
         ``symmetric`` or ``mixed``, as in ``hinf_lmi``.
 
@@ -427,14 +418,9 @@ def free_block(P, X, Y, Bh, Ch, Dh, gamma, w=None, z=None, form="symmetric"):
     ndarray
         Â.
     """
-    A, B2, C2 = P.A, P.B2, P.C2
-    B1, C1, D11, D12, D21, Gw, Gz = _channel(P, w, z, gamma, form)
-    Dc = D11 + D12 @ Dh @ D21
-    Mrr = np.block([[-Gw, Dc.T], [Dc, -Gz]])
-    M1r = np.hstack([B1 + B2 @ Dh @ D21, (C1 @ Y + D12 @ Ch).T])
-    M2r = np.hstack([X @ B1 + Bh @ D21, (C1 + D12 @ Dh @ C2).T])
+    M1r, M2r, Mrr = _split_blocks(P, X, Y, Bh, Ch, Dh, gamma, form, np.hstack, np.block)
     K = M2r @ np.linalg.solve(Mrr, M1r.T)
-    return K - (A + B2 @ Dh @ C2).T
+    return K - (P.A + P.B2 @ Dh @ P.C2).T
 
 
 def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",

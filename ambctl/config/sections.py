@@ -807,33 +807,13 @@ class LiftOffScenario(_Scenario):
                                             "along -y (4-DOF) or -x (planar)")
 
 
-class UnbalanceScenario(_Scenario):
-    """A mass eccentricity turning with the rotor: the force m e Ω^2 at a node."""
+class UnbalanceScenario(Unbalance, _Scenario):
+    """A mass eccentricity turning with the rotor: the force m e Ω^2 at a node: an
+    analysis unbalance's fields and the speed it turns at."""
 
     type: Literal["unbalance"]
-    at: Position | None = Field(None, description="position of the unbalance [m], on a "
-                                                  "node; or give disc")
-    disc: Whole | None = Field(None, description="index of the disc in rotor.discs "
-                                                 "(from 0) the unbalance is on; or give at")
-    mass_eccentricity: positive("kg m") | None = Field(
-        None, description="unbalance m e [kg m]; or give mass and eccentricity")
-    mass: positive("kg") | None = Field(None, description="unbalance mass m [kg]")
-    eccentricity: positive("m") | None = Field(None, description="its radius e [m]")
-    phase_deg: Number = Field(0.0, description="angle of the unbalance at t = 0 from +x "
-                                               "towards +y [deg], the spin's direction")
     speed_rpm: positive("rpm") = Field(description="spin speed [rpm]: the force turns at "
                                                    "it, and the plant runs at it")
-
-    @model_validator(mode="after")
-    def _forms(self):
-        return _unbalance_forms(self)
-
-    @property
-    def unbalance(self) -> float:
-        """m e [kg m]."""
-        if self.mass_eccentricity is not None:
-            return self.mass_eccentricity
-        return self.mass * self.eccentricity
 
 
 class NoiseScenario(_Scenario):

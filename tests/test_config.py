@@ -90,7 +90,7 @@ BAD = [
     ("negative-horizon", lambda d: _set(d, "simulate.t_end", -60),
      r"^simulate\.t_end$", r"expected a positive number \[s\], got -60"),
     ("dt-not-a-number", lambda d: _set(d, "simulate.dt", "fast"),
-     r"^simulate\.dt$", r"expected a number, got 'fast'"),
+     r"^simulate\.dt$", r"expected a number \[s\], got 'fast'"),
     ("dt-longer-than-horizon", lambda d: _set(d, "simulate.dt", 100),
      r"^simulate\.dt$", r"less than t_end"),
     ("too-many-samples", lambda d: _set(d, "simulate.dt", 1e-6),

@@ -276,7 +276,7 @@ def test_absurd_speeds_are_refused_with_the_limit(tmp_path):
 
 @pytest.mark.parametrize("length, message", [("-0.1", r"expected a positive number \[m\], "
                                                       r"got -0.1"),
-                                             ("abc", r"expected a number, got 'abc'")])
+                                             ("abc", r"expected a number \[m\], got 'abc'")])
 def test_bad_shaft_length_is_one_problem(tmp_path, length, message):
     text = (f"rotor:\n  shaft:\n    - {{length: {length}, diameter: 0.03}}\n"
             "  supports: [{at: 0}]\n")
@@ -465,3 +465,18 @@ def test_the_largest_mesh_accepted_validates(tmp_path):
     text = ("rotor:\n  shaft:\n    - {length: 0.998, diameter: 0.03, elements: 499}\n"
             "  supports: [{at: 0}, {at: 0.998}]\n")
     load(write(tmp_path, text))
+
+
+@pytest.mark.parametrize("written, hint", [
+    ("0.4 mm", r"expected a number \[m\], got '0.4 mm' \(write the number in \[m\] without "
+               r"a unit: '0.4 mm' is 0.0004\)"),
+    ("20 m", r"'20 m' is 20\)"),
+    ("3 inch", r"expected a number \[m\], got '3 inch' \(write the number in \[m\] without "
+               r"a unit\)$")])
+def test_a_number_written_with_its_unit_gets_the_si_value(tmp_path, written, hint):
+    # a new user wrote the air gap as '0.4 mm': the message names the unit [m] and the
+    # number to write (0.4e-3), or only the unit for a unit that is not a prefix of it
+    text = (f"rotor:\n  shaft:\n    - {{length: '{written}', diameter: 0.03}}\n"
+            "  supports: [{at: 0}]\n")
+    err = refused(write(tmp_path, text), "rotor.shaft[0].length", hint)
+    assert len(err.problems) == 1, err

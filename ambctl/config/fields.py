@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, WithJsonSchema
@@ -92,6 +93,38 @@ def _as_number(value: Any) -> float:
     if not math.isfinite(x):
         raise ValueError(f"expected a finite number, got {short(value)}")
     return x
+
+
+#: SI prefixes a unit written after a number may carry (for the hint only)
+_PREFIXES = {"p": 1e-12, "n": 1e-9, "u": 1e-6, "µ": 1e-6, "μ": 1e-6, "m": 1e-3,
+             "c": 1e-2, "k": 1e3, "M": 1e6, "G": 1e9}
+_WITH_UNIT = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(\S.*?)\s*$")
+
+
+def _unit_hint(value: Any, unit: str) -> str:
+    """What a number written with unit text (``'0.4 mm'``) would be in ``unit``, or ''."""
+    match = _WITH_UNIT.match(value) if isinstance(value, str) else None
+    if match is None:
+        return ""
+    number, written = float(match.group(1)), match.group(2)
+    if written == unit:
+        factor = 1.0
+    elif written[1:] == unit and written[0] in _PREFIXES:
+        factor = _PREFIXES[written[0]]
+    else:
+        return f" (write the number in [{unit}] without a unit)"
+    return (f" (write the number in [{unit}] without a unit: {value.strip()!r} is "
+            f"{number * factor:g})")
+
+
+def _as_number_in(unit: str):
+    """Like ``_as_number``, naming the unit [unit] that the number is in."""
+    def check(value: Any) -> float:
+        if _float(value) is None:
+            raise ValueError(f"expected a number [{unit}], got {short(value)}"
+                             + _unit_hint(value, unit))
+        return _as_number(value)
+    return check
 
 
 def _context_dir(info) -> Any:
@@ -306,7 +339,7 @@ WeightSpec = Annotated[Union[Literal["energy"], float, tuple[float, ...],
 InputWeightSpec = Annotated[Union[float, tuple[float, ...], tuple[tuple[float, ...], ...]],
                             BeforeValidator(_as_input_weight),
                             WithJsonSchema(INPUT_WEIGHT_SCHEMA)]
-Seconds = Annotated[float, BeforeValidator(_as_number), AfterValidator(_positive("s")),
+Seconds = Annotated[float, BeforeValidator(_as_number_in("s")), AfterValidator(_positive("s")),
                     WithJsonSchema(_number_schema(exclusiveMinimum=0))]
 ControllerType = Annotated[Literal[CONTROLLER_TYPES],
                            BeforeValidator(_choice(CONTROLLER_TYPES))]
@@ -338,19 +371,19 @@ def _as_count(value: Any) -> int:
 
 def positive(unit: str):
     """A number > 0 in the given unit (for the message)."""
-    return Annotated[float, BeforeValidator(_as_number), AfterValidator(_positive(unit)),
+    return Annotated[float, BeforeValidator(_as_number_in(unit)), AfterValidator(_positive(unit)),
                      WithJsonSchema(_number_schema(exclusiveMinimum=0))]
 
 
 def non_negative(unit: str):
     """A number >= 0 in the given unit (for the message)."""
-    return Annotated[float, BeforeValidator(_as_number), AfterValidator(_non_negative(unit)),
+    return Annotated[float, BeforeValidator(_as_number_in(unit)), AfterValidator(_non_negative(unit)),
                      WithJsonSchema(_number_schema(minimum=0))]
 
 
 def negative(unit: str):
     """A number < 0 in the given unit (for the message)."""
-    return Annotated[float, BeforeValidator(_as_number), AfterValidator(_negative(unit)),
+    return Annotated[float, BeforeValidator(_as_number_in(unit)), AfterValidator(_negative(unit)),
                      WithJsonSchema(_number_schema(exclusiveMaximum=0))]
 
 

@@ -456,6 +456,13 @@ def _track_text(t: int | None) -> str:
     return f" (track {t})" if t is not None else ""
 
 
+def _stable_below(r: SpeedRange) -> str:
+    """'stable up to 12,000 rpm', or 'stable only at 0 rpm' when only the first speed is."""
+    if r.stable_up_to_rpm == r.speeds_rpm[0]:
+        return f"stable only at {_rpm(r.stable_up_to_rpm)} rpm"
+    return f"stable up to {_rpm(r.stable_up_to_rpm)} rpm"
+
+
 def _check(r: SpeedRange) -> Check:
     """``speed_range_stable``: stable at every speed, or where and which mode is not."""
     if r.first_unstable is None:
@@ -465,8 +472,7 @@ def _check(r: SpeedRange) -> Check:
                      f"{ld.pole.damping_ratio:.4g} at {_rpm(ld.speed_rpm)} rpm: "
                      f"{ld.pole.text()}{_track_text(ld.track)}")
     fu = r.first_unstable
-    below = (f"stable up to {_rpm(r.stable_up_to_rpm)} rpm, " if r.stable_up_to_rpm
-             is not None else "")
+    below = f"{_stable_below(r)}, " if r.stable_up_to_rpm is not None else ""
     n_bad = r.unstable_speeds_rpm.size
     return Check("speed_range_stable", False,
                  f"the loop is unstable at {_rpm(fu.speed_rpm)} rpm ({below}unstable at "
@@ -689,8 +695,8 @@ def lines(results: dict) -> list[str]:
                        + _track_text(ld.track))
         else:
             fu = r.first_unstable
-            below = (f" (stable up to {_rpm(r.stable_up_to_rpm)} rpm)"
-                     if r.stable_up_to_rpm is not None else "")
+            below = (f" ({_stable_below(r)})" if r.stable_up_to_rpm is not None
+                     else "")
             out.append(head + f"UNSTABLE at {_rpm(fu.speed_rpm)} rpm{below}: "
                        f"{fu.pole.text()}{_track_text(fu.track)}")
     return out

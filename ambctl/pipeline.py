@@ -27,6 +27,7 @@ light; ``check`` also skips the report-only figures (modes, the reduction's erro
 from __future__ import annotations
 
 import time
+import typing
 from dataclasses import dataclass, field, fields
 from typing import Callable
 
@@ -667,8 +668,118 @@ def _output_feedback(cfg: Config, kind: str, plant: Plant, full: Plant | None, r
     return ev
 
 
+#: the stages whose results a sweep may share between its points, and the config
+#: sections each reads (``prepare``): a sweep that changes none of them runs them once
+SHAREABLE: dict[str, tuple[str, ...]] = {
+    "model": ("plant", "rotor", "analysis"),
+    "reduce": ("plant", "rotor", "analysis", "reduce"),
+}
+
+#: the run state's fields that the shareable stages set
+_PREPARED_FIELDS = ("plant", "rotor", "reduced", "modes", "full_plant", "projection")
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """The results of the leading stages of a run, to be shared by several runs whose
+    configs differ only outside the sections those stages read (``SHAREABLE``).
+
+    Parameters
+    ----------
+    stages : tuple of str
+        The stages that were run (a stage skipped for a missing section is listed too).
+    until : str
+        The last stage the runs that use it go to (the model stage's figures depend on
+        it).
+    fields : dict of str to object
+        The run state those stages left (plant, rotor, reduced model, modes, full plant,
+        projection).
+    timings : dict of str to float
+        Their wall times [s].
+    """
+
+    stages: tuple[str, ...]
+    until: str
+    fields: dict
+    timings: dict
+
+
+def shareable_stages(sections: typing.Iterable[str]) -> tuple[str, ...]:
+    """The leading stages of ``STAGES`` that read none of the given config sections.
+
+    Parameters
+    ----------
+    sections : iterable of str
+        The top-level config sections that differ between the runs (e.g. those a sweep
+        changes: ``weights``, ``controller``).
+
+    Returns
+    -------
+    tuple of str
+        E.g. ``("model", "reduce")`` for a sweep of weights; ``()`` when the first stage
+        reads one of them.
+    """
+    changed = set(sections)
+    out = []
+    for s in STAGES:
+        reads = SHAREABLE.get(s.name)
+        if reads is None or changed & set(reads):
+            break
+        out.append(s.name)
+    return tuple(out)
+
+
+def prepare(cfg: Config, *, until: str, stages: typing.Sequence[str]) -> Prepared:
+    """Run the leading, shareable stages once (``run(cfg, prepared=...)`` goes on from
+    there).
+
+    Parameters
+    ----------
+    cfg : Config
+        A validated config; the sections the stages read must be those of every run the
+        result is used for.
+    until : str
+        The last stage those runs go to.
+    stages : sequence of str
+        The stages to run, a prefix of ``shareable_stages``.
+
+    Returns
+    -------
+    Prepared
+
+    Raises
+    ------
+    ConfigError
+        As ``run`` (a model that cannot be built because of a config field).
+    ModelError
+        As ``run``.
+    """
+    from .config import mark_overrides
+
+    names = tuple(stages)
+    unknown = [n for n in names if n not in SHAREABLE]
+    if unknown:
+        raise ValueError(f"stages {unknown} cannot be shared; shareable: "
+                         f"{', '.join(SHAREABLE)}")
+    st = _State(cfg, until)
+    try:
+        for s in STAGES:
+            if s.name not in names:
+                break
+            if s.applies(cfg):
+                try:
+                    s.run(st)
+                except (ConfigError, ModelError) as exc:
+                    raise _as_config_error(cfg, exc) from None
+    except ConfigError as exc:
+        raise mark_overrides(exc, cfg.overrides) from None
+    return Prepared(stages=names, until=until,
+                    fields={k: getattr(st, k) for k in _PREPARED_FIELDS},
+                    timings=dict(st.timings))
+
+
 def run(cfg: Config, *, until: str = "simulate", progress: Callable | None = None,
-        saved=None) -> RunResult:
+        saved=None, prepared: Prepared | None = None) -> RunResult:
     """Run the pipeline on a validated config up to and including a stage.
 
     Parameters
@@ -692,6 +803,9 @@ def run(cfg: Config, *, until: str = "simulate", progress: Callable | None = Non
         stage uses their saved discrete algorithms (the config's ``discretise:`` is
         replaced by theirs, with a warning when it differed), and the result's
         ``saved`` and ``warnings`` say so.
+    prepared : Prepared, optional
+        The results of the leading stages (``prepare``), made on a config that has the
+        same sections as this one where those stages read it: they are not run again.
 
     Returns
     -------
@@ -725,9 +839,21 @@ def run(cfg: Config, *, until: str = "simulate", progress: Callable | None = Non
         cfg, warnings = effective_config(cfg, saved)
     st = _State(cfg, until, progress=progress, saved=saved, warnings=warnings)
     ran = []
+    done: tuple[str, ...] = ()
+    if prepared is not None:
+        if prepared.until != until:
+            raise ValueError(f"prepared for until={prepared.until!r}, run with "
+                             f"until={until!r}")
+        for name, value in prepared.fields.items():
+            setattr(st, name, value)
+        st.timings.update(prepared.timings)
+        done = prepared.stages
     try:
         for s in STAGES:
-            if s.applies(cfg):
+            if s.name in done:
+                if s.applies(cfg):
+                    ran.append(s.name)
+            elif s.applies(cfg):
                 try:
                     s.run(st)
                 except (ConfigError, ModelError) as exc:

@@ -737,3 +737,50 @@ def summary_plots(data: dict) -> dict[str, bytes]:
     """``summary.png`` (the sign-off summary image); ``data`` is
     ``report_summary.summary_plot_data(result)``."""
     return {"summary.png": _png(summary_figure(data))}
+
+
+# --- sweeps --------------------------------------------------------------------------
+
+def pareto_figure(d: dict):
+    """Two figures of every passed point of a sweep, the Pareto front (no other point
+    lower in both) joined and marked; from ``sweep.plot_data``'s ``pareto``."""
+    fig, ax = _figure((7, 5))
+    ax.plot(d["x"], d["y"], "o", ms=4, color="0.6", label="passed points")
+    fx = [d["x"][i] for i in d["front"]]
+    fy = [d["y"][i] for i in d["front"]]
+    ax.plot(fx, fy, "o-", ms=6, color="C3", label=f"Pareto front ({len(fx)} points)")
+    ax.set_xscale("log" if d["log_x"] else "linear")
+    ax.set_yscale("log" if d["log_y"] else "linear")
+    ax.set_xlabel(d["xlabel"])
+    ax.set_ylabel(d["ylabel"])
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    _margins(fig, left=1.0, bottom=0.6, top=0.3)
+    return fig
+
+
+def sweep_key_figure(d: dict):
+    """Each figure of a sweep's passed points against one swept key, one panel each;
+    from one entry of ``sweep.plot_data``'s ``per_key``."""
+    n = len(d["panels"])
+    fig, axes = _figure((7, 1.9 * n + 0.9), n, 1, sharex=True, squeeze=False)
+    for ax, panel in zip(axes[:, 0], d["panels"]):
+        ax.plot(panel["x"], panel["y"], "o", ms=4, color="C0")
+        ax.set_yscale("log" if panel["log_y"] else "linear")
+        ax.set_ylabel(panel["label"], fontsize="small")
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xscale("log" if d["log_x"] else "linear")
+    axes[-1, 0].set_xlabel(d["key"])
+    _margins(fig, left=1.1, bottom=0.6, top=0.3, hspace=0.15)
+    return fig
+
+
+def sweep_plots(data: dict, names: dict[str, str]) -> dict[str, bytes]:
+    """PNG files of a sweep: ``pareto.png`` and one per swept key (``names``: key ->
+    file name); ``data`` is ``sweep.plot_data``."""
+    files = {}
+    if data["pareto"] is not None:
+        files["pareto.png"] = _png(pareto_figure(data["pareto"]))
+    for entry in data["per_key"]:
+        files[names[entry["key"]]] = _png(sweep_key_figure(entry))
+    return files

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr,
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
+                      PrivateAttr,
                       ValidationInfo, WithJsonSchema, field_validator, model_validator)
 
 from .fields import (ControllerType, Count, InputWeightSpec, Matrix, Names, Number, Seconds,
@@ -893,6 +894,74 @@ class ChecksSection(_Section):
         None, description="peak bearing force rate [N/s] over simulate.scenarios")
 
 
+def _grid_values(value):
+    from ..sweep.grid import parse_values
+
+    parse_values(value)
+    return value
+
+
+#: a swept key's values as written: a list, or "linspace(a, b, n)" / "logspace(a, b, n)"
+GridValues = Annotated[object, BeforeValidator(_grid_values), WithJsonSchema({
+    "anyOf": [{"type": "array", "minItems": 1},
+              {"type": "string",
+               "pattern": r"^\s*(linspace|logspace)\s*\(.*\)\s*$|^\s*\[.*\]\s*$"}],
+    "description": "a list, linspace(a, b, n) or logspace(a, b, n) (numpy's meaning)"})]
+
+
+def _sweep_key(key: str) -> str:
+    from ..sweep.grid import check_key
+
+    return check_key(key)
+
+
+SweepKey = Annotated[str, AfterValidator(_sweep_key)]
+
+
+class SweepSection(_Section):
+    """``ambctl sweep``: the keys to sweep and what to report (the command line's
+    ``--grid``/``--zip``, when given, replace ``grid``/``zip``)."""
+
+    grid: dict[SweepKey, GridValues] = Field(
+        default_factory=dict, description="key path -> values; a Cartesian product, the "
+                                          "first key varying slowest")
+    zip: dict[SweepKey, GridValues] = Field(
+        default_factory=dict, description="key path -> values, paired element by element "
+                                          "(same lengths)")
+    columns: tuple[str, ...] | None = Field(
+        None, description="the figures in sweep.csv (default: per controller type)")
+    pareto: tuple[str, str] = Field(
+        ("J", "peak_force_rate"), description="the two figures of the Pareto plot "
+                                              "(both minimised)")
+    baseline: bool = Field(
+        False, description="keep the Riccati baseline's child process (hinf.baseline: "
+                           "always) inside the sweep")
+
+    @field_validator("columns", "pareto")
+    @classmethod
+    def _figures(cls, v):
+        from ..sweep.figures import check_columns
+
+        if v is not None:
+            check_columns(v)
+        return v
+
+    @model_validator(mode="after")
+    def _zip_lengths(self):
+        from ..sweep.grid import parse_values
+
+        lengths = {k: len(parse_values(v)) for k, v in self.zip.items()}
+        if len(set(lengths.values())) > 1:
+            raise ValueError("sweep.zip: the zipped keys must have the same number of "
+                             "values, got " + ", ".join(f"{k}: {n}"
+                                                        for k, n in lengths.items()))
+        overlap = sorted(set(self.grid) & set(self.zip))
+        if overlap:
+            raise ValueError(f"{overlap[0]} is in both sweep.grid and sweep.zip; give it "
+                             f"once")
+        return self
+
+
 class Config(_Section):
     """A whole ambctl config: a plant (explicit matrices or rotor geometry), weights, a
     controller, and optionally analysis, reduction, simulation and output settings."""
@@ -912,6 +981,8 @@ class Config(_Section):
     simulate: SimulateSection | None = None
     discretise: DiscretiseSection | None = None
     checks: ChecksSection | None = None
+    sweep: SweepSection | None = Field(None, description="ambctl sweep: the keys to sweep "
+                                                         "and the figures to report")
     output: OutputSection = OutputSection()
     _source: str = PrivateAttr("<config>")
     _overrides: tuple = PrivateAttr(())

@@ -21,7 +21,8 @@ app = typer.Typer(
     help="Design and simulate controllers for rotors on active magnetic bearings.\n\n"
          "Pipeline: validate -> model -> design -> simulate. Each command takes a YAML "
          "config and runs the stages it needs; check signs off a saved design on the "
-         "config's model without redesigning it.")
+         "config's model without redesigning it; sweep runs the design over a grid of "
+         "config values.")
 
 # help texts are rich markup: a literal "[" is written "\\[" (else "[default: ...]" is
 # taken for a style and vanishes); flags get an empty metavar (no "<bool>")
@@ -348,6 +349,170 @@ def check(config: ConfigArg, design_dir: DesignOpt = None, out: CheckOutOpt = No
     that do not match the plant.
     """
     _run_stage(config, out, set_, as_json, debug, "check", design_dir, simulate_)
+
+
+class _SweepProgress:
+    """A sweep's progress on stderr: a bar with the points done, the failures and the
+    ETA on a terminal (rich), plain lines otherwise (CI logs: about every 5 % of the
+    points, or every 10 s)."""
+
+    def __init__(self, quiet: bool = False) -> None:
+        import time
+
+        self._clock = time.monotonic
+        self._last = self._clock()
+        self._bar = self._task = None
+        self._tty = sys.stderr.isatty() and not quiet
+        self._quiet = quiet
+        self.failed = 0
+
+    def __call__(self, record: dict, done: int, total: int) -> None:
+        self.failed += record["status"] != "ok"
+        if self._tty:
+            if self._bar is None:
+                from rich.console import Console
+                from rich.progress import (BarColumn, MofNCompleteColumn, Progress,
+                                           TextColumn, TimeRemainingColumn)
+
+                self._bar = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
+                                     TextColumn("{task.description}"),
+                                     TimeRemainingColumn(), console=Console(stderr=True),
+                                     transient=True)
+                self._bar.start()
+                self._task = self._bar.add_task("", total=total)
+            self._bar.update(self._task, completed=done,
+                             description=f"{self.failed} failed")
+            return
+        if self._quiet:
+            return
+        now = self._clock()
+        if done == total or done % max(1, total // 20) == 0 or now - self._last > 10:
+            self._last = now
+            typer.echo(f"sweep: {done}/{total} points done, {self.failed} failed", err=True)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+            self._bar = None
+
+
+GridOpt = Annotated[Optional[list[str]], typer.Option(
+    "--grid", help="A swept key and its values: a list, linspace(a,b,n) or "
+                   "logspace(a,b,n) (numpy's meaning: 10**a to 10**b), e.g. --grid "
+                   "weights.S=logspace(-3,2,11) (repeatable: a Cartesian product; "
+                   "parsed, never evaluated).", show_default=False, metavar="KEY=VALUES")]
+ZipOpt = Annotated[Optional[list[str]], typer.Option(
+    "--zip", help="Keys whose values are paired element by element (repeatable, same "
+                  "lengths), e.g. --zip weights.R=[0.1,1] --zip weights.S=[10,100].",
+    show_default=False, metavar="KEY=VALUES")]
+WorkersOpt = Annotated[Optional[int], typer.Option(
+    "--workers", help="Local worker processes (default: the CPU count; 1: in this "
+                      "process).", show_default=False, metavar="N", min=1)]
+UntilOpt = Annotated[str, typer.Option(
+    "--until", help="design (what 'ambctl design' runs) or simulate.", metavar="STAGE")]
+ColumnsOpt = Annotated[Optional[list[str]], typer.Option(
+    "--columns", help="The figures in sweep.csv, comma-separated (default: per "
+                      "controller type), e.g. J,peak_force_rate,min_damping.",
+    show_default=False, metavar="NAMES")]
+ParetoOpt = Annotated[Optional[str], typer.Option(
+    "--pareto", help="The two figures of pareto.png, both minimised (default: "
+                     "J,peak_force_rate).", show_default=False, metavar="X,Y")]
+SchedulerOpt = Annotated[Optional[str], typer.Option(
+    "--scheduler", help="Run the points on Dask: local:N (a LocalCluster of N workers) or "
+                        "tcp://host:8786 (a running scheduler); needs ambctl\\[dask].",
+    show_default=False, metavar="ADDRESS")]
+SweepOutOpt = Annotated[Optional[Path], typer.Option(
+    "--out", "-o", help="Output folder (default: output.dir of the config, else "
+                        "out/<config file name>, with -sweep appended).",
+    show_default=False, metavar="DIR")]
+
+
+def _names(items) -> list[str] | None:
+    if not items:
+        return None
+    return [n.strip() for item in items for n in item.split(",") if n.strip()]
+
+
+@app.command()
+def sweep(config: ConfigArg, grid: GridOpt = None, zip_: ZipOpt = None,
+          workers: WorkersOpt = None, out: SweepOutOpt = None, until: UntilOpt = "design",
+          allow_failures: Annotated[bool, typer.Option(
+              "--allow-failures", help="Exit 0 when points failed (they are still "
+                                       "reported).", metavar="")] = False,
+          keep_points: Annotated[bool, typer.Option(
+              "--keep-points", help="Also write each point's outputs under "
+                                    "DIR/points/<id>/.", metavar="")] = False,
+          columns: ColumnsOpt = None, pareto: ParetoOpt = None,
+          scheduler: SchedulerOpt = None, set_: SetOpt = None,
+          as_json: JsonOpt = False, debug: DebugOpt = False) -> None:
+    """Run the design (or the simulation) over a grid of config values, for CI.
+
+    Writes DIR/sweep.csv (a row per point: the swept values, its id, status,
+    figures, error) and DIR/sweep.jsonl (full summaries), appended as each point
+    finishes: a re-run of the same command resumes (finished points are
+    skipped). Exit 0 if every point passed its design and checks: gates, 1 if
+    some failed (0 with --allow-failures), 2 for bad input.
+    """
+    from .errors import AmbctlError
+
+    progress = _SweepProgress(quiet=False)
+    try:
+        from .sweep import run_sweep
+
+        result = run_sweep(config, grid=grid or (), zipped=zip_ or (),
+                           overrides=set_ or (), until=until, workers=workers,
+                           scheduler=scheduler, out=out, keep_points=keep_points,
+                           columns=_names(columns), pareto=_names([pareto] if pareto
+                                                                  else None),
+                           on_record=progress)
+    except KeyboardInterrupt:
+        progress.close()
+        if debug:
+            raise
+        _emit({"status": "interrupted", "failures": ["interrupted (SIGINT)"]}, as_json,
+              "interrupted: the finished points are in sweep.jsonl; the same command "
+              "resumes", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except AmbctlError as exc:
+        progress.close()
+        _fail(exc, debug, as_json)
+    except Exception as exc:  # noqa: BLE001 - reported, never a traceback
+        progress.close()
+        if debug:
+            raise
+        _emit({"status": "failed", "failures": [f"internal error in 'ambctl sweep': "
+                                                f"{type(exc).__name__}: {exc}"]},
+              as_json, f"internal error in 'ambctl sweep': {type(exc).__name__}: {exc}",
+              err=True)
+        raise typer.Exit(EXIT_FAILED) from None
+    progress.close()
+    bad = [(i, r) for i, r in enumerate(result.records) if r["status"] != "ok"]
+    summary = {"status": result.status, "points": len(result.records),
+               "ok": result.count("ok"), "failed": result.count("failed"),
+               "invalid": result.count("invalid"), "ran": result.ran,
+               "resumed": len(result.records) - result.ran, "out": str(result.out),
+               "files": list(result.files), "keys": list(result.keys),
+               "columns": list(result.columns), "shared_stages": list(result.shared),
+               "notes": list(result.notes), "wall_s": result.wall_s,
+               "failures": [{"point": i, "id": r["id"], "values": r["values"],
+                             "status": r["status"], "error": r["error"]} for i, r in bad]}
+    text = (f"sweep: {summary['points']} points ({result.ran} run, {summary['resumed']} "
+            f"finished before): {summary['ok']} ok, {summary['failed']} failed, "
+            f"{summary['invalid']} invalid" + (f"; run once: {', '.join(result.shared)}"
+                                               if result.shared else "")
+            + "".join(f"\nnote: {n}" for n in result.notes)
+            + f"\nwrote {len(result.files)} files to {result.out}/")
+    _emit(summary, as_json, text)
+    if bad:
+        lines = [f"point {i} ({', '.join(f'{k}={v}' for k, v in r['values'].items())}) "
+                 f"{r['status']}: {r['error']}" for i, r in bad[:20]]
+        more = f"\n  ... and {len(bad) - 20} more (sweep.csv)" if len(bad) > 20 else ""
+        typer.echo(("INVALID" if result.count("invalid") else "FAILED") + " points:\n  "
+                   + "\n  ".join(lines) + more, err=True)
+    if result.count("invalid"):
+        raise typer.Exit(EXIT_BAD_INPUT)
+    if result.count("failed") and not allow_failures:
+        raise typer.Exit(EXIT_FAILED)
 
 
 @app.command()

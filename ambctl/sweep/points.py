@@ -353,7 +353,9 @@ def plan(config: str | Path, *, grid: typing.Sequence[str] = (),
                    for p, ov in zip(points, all_overrides))
     first = load_point(ctx, points[0])
     swept = {str(k.split(".")[0].split("[")[0]) for k in g.keys}
-    shared = shareable_stages(swept)
+    from ..pipeline import stage
+
+    shared = tuple(n for n in shareable_stages(swept) if stage(n).applies(first))
     prepared = prepare(first, until=UNTIL[until], stages=shared) if shared else None
     ctx = Context(base, source, base_dir, until, prepared, keep_points)
     return Plan(ctx, g, points, tuple(ids), tuple(kinds), shared, cfg)

@@ -729,7 +729,8 @@ def shareable_stages(sections: typing.Iterable[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def prepare(cfg: Config, *, until: str, stages: typing.Sequence[str]) -> Prepared:
+def prepare(cfg: Config, *, until: str, stages: typing.Sequence[str],
+            figures: bool = True) -> Prepared:
     """Run the leading, shareable stages once (``run(cfg, prepared=...)`` goes on from
     there).
 
@@ -742,6 +743,10 @@ def prepare(cfg: Config, *, until: str, stages: typing.Sequence[str]) -> Prepare
         The last stage those runs go to.
     stages : sequence of str
         The stages to run, a prefix of ``shareable_stages``.
+    figures : bool
+        Also compute their report-only figures (the modes at the analysis speeds, the
+        reduction's error), as ``run`` does; False skips them (as ``validate`` does),
+        for runs whose reports leave those stages' parts out.
 
     Returns
     -------
@@ -761,7 +766,7 @@ def prepare(cfg: Config, *, until: str, stages: typing.Sequence[str]) -> Prepare
     if unknown:
         raise ValueError(f"stages {unknown} cannot be shared; shareable: "
                          f"{', '.join(SHAREABLE)}")
-    st = _State(cfg, until)
+    st = _State(cfg, until if figures else "check")
     try:
         for s in STAGES:
             if s.name not in names:

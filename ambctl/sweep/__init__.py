@@ -216,7 +216,7 @@ def run_sweep(config: str | Path, *, grid: typing.Sequence[str] = (),
               keep_points: bool = False, columns: typing.Sequence[str] | None = None,
               pareto: typing.Sequence[str] | None = None,
               on_record: typing.Callable[[dict, int, int], None] | None = None,
-              command: str = "sweep") -> SweepResult:
+              command: str = "sweep", last_stage: str | None = None) -> SweepResult:
     """Run a sweep into its out dir, resuming the points a previous run finished.
 
     Parameters
@@ -248,6 +248,8 @@ def run_sweep(config: str | Path, *, grid: typing.Sequence[str] = (),
         ``(record, done, total)``, called as each point finishes (progress).
     command : str
         The command named in the manifest.
+    last_stage : str, optional
+        Run the points to this pipeline stage instead of ``until``'s (``plan``).
 
     Returns
     -------
@@ -272,7 +274,7 @@ def run_sweep(config: str | Path, *, grid: typing.Sequence[str] = (),
     if scheduler is not None:
         scheduler = check_scheduler(scheduler)
     p = plan(config, grid=grid, zipped=zipped, overrides=overrides, until=until,
-             keep_points=keep_points)
+             keep_points=keep_points, last_stage=last_stage)
     cfg = p.config
     try:
         cols = (check_columns(columns) if columns else

@@ -44,6 +44,8 @@ class Context:
         The shared stages' results.
     keep_points : bool
         Return each point's output files too.
+    last : str
+        The last pipeline stage a point runs (``UNTIL[until]`` unless asked otherwise).
     """
 
     data: dict
@@ -52,6 +54,7 @@ class Context:
     until: str
     prepared: object = None
     keep_points: bool = False
+    last: str = ""
 
 
 @dataclass(frozen=True)
@@ -233,7 +236,7 @@ def run_point(ctx: Context, point: Point, point_id_: str) -> dict:
               "failures": [], "error": None, "wall_s": None, "summary": {}}
     try:
         cfg = load_point(ctx, point)
-        result = run(cfg, until=UNTIL[ctx.until], prepared=ctx.prepared)
+        result = run(cfg, until=ctx.last or UNTIL[ctx.until], prepared=ctx.prepared)
         summary = report.stage_summaries(result, source=ctx.source)
         shared = ctx.prepared.stages if ctx.prepared is not None else ()
         for name in shared:
@@ -262,7 +265,8 @@ def run_point(ctx: Context, point: Point, point_id_: str) -> dict:
 
 def plan(config: str | Path, *, grid: typing.Sequence[str] = (),
          zipped: typing.Sequence[str] = (), overrides: typing.Sequence[str] = (),
-         until: str = "design", keep_points: bool = False) -> Plan:
+         until: str = "design", keep_points: bool = False,
+         last_stage: str | None = None) -> Plan:
     """Read a config and a grid into a sweep ready to run.
 
     Parameters
@@ -280,6 +284,9 @@ def plan(config: str | Path, *, grid: typing.Sequence[str] = (),
         ``design`` (what ``ambctl design`` runs) or ``simulate``.
     keep_points : bool
         The points return their output files (``DIR/points/<id>/``).
+    last_stage : str, optional
+        Run the points to this pipeline stage instead (e.g. ``design``: without the
+        sign-off; library only, for benchmarks); it is part of the points' ids.
 
     Returns
     -------
@@ -327,7 +334,8 @@ def plan(config: str | Path, *, grid: typing.Sequence[str] = (),
     base = {k: v for k, v in data.items() if k != "sweep"}
     keep_baseline = cfg.sweep is not None and cfg.sweep.baseline
     points = tuple(g.points())
-    ctx = Context(base, source, base_dir, until, None, keep_points)
+    last = last_stage or UNTIL[until]
+    ctx = Context(base, source, base_dir, until, None, keep_points, last)
     ids, kinds, all_overrides = [], [], []
     for p in points:
         try:
@@ -339,7 +347,8 @@ def plan(config: str | Path, *, grid: typing.Sequence[str] = (),
         if ov != p.overrides:
             resolved = _resolve(base, ov)
         all_overrides.append(ov)
-        ids.append(point_id(resolved, until=until, base_dir=base_dir))
+        ids.append(point_id(resolved, until=until if last == UNTIL[until] else last,
+                            base_dir=base_dir))
         ctrl = resolved.get("controller")
         kinds.append(str(ctrl.get("type")) if isinstance(ctrl, dict) else "")
     seen: dict[str, int] = {}
@@ -356,6 +365,9 @@ def plan(config: str | Path, *, grid: typing.Sequence[str] = (),
     from ..pipeline import stage
 
     shared = tuple(n for n in shareable_stages(swept) if stage(n).applies(first))
-    prepared = prepare(first, until=UNTIL[until], stages=shared) if shared else None
-    ctx = Context(base, source, base_dir, until, prepared, keep_points)
+    # the shared stages' report-only figures (modes, reduction error) are in no point's
+    # summary; only the kept points' own outputs (modes.json, reduction.json) need them
+    prepared = (prepare(first, until=last, stages=shared, figures=keep_points)
+                if shared else None)
+    ctx = Context(base, source, base_dir, until, prepared, keep_points, last)
     return Plan(ctx, g, points, tuple(ids), tuple(kinds), shared, cfg)

@@ -118,13 +118,16 @@ def execute(ctx: Context, todo: typing.Sequence[tuple], *, workers: int = 1,
     else:
         # the first point here: the workers are then forked with the design's modules
         # imported (python-control, the sign-off), instead of each importing them
+        # (its record is handed on once the workers are forked: the callback may start
+        # a progress bar's thread, which a fork must not copy mid-write)
         point, pid = todo[0]
-        on_record(run_point(ctx, point, pid))
-        _execute_pool(ctx, todo[1:], workers, on_record)
+        first = run_point(ctx, point, pid)
+        _execute_pool(ctx, todo[1:], workers, on_record, first)
 
 
-def _execute_pool(ctx: Context, todo, workers: int, on_record) -> None:
+def _execute_pool(ctx: Context, todo, workers: int, on_record, first: dict) -> None:
     if not todo:
+        on_record(first)
         return
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -135,6 +138,7 @@ def _execute_pool(ctx: Context, todo, workers: int, on_record) -> None:
                                initializer=_init_worker, initargs=(ctx,))
     try:
         futures = [pool.submit(_pool_point, point, pid) for point, pid in todo]
+        on_record(first)                  # the workers are running (forked at submit)
         for fut in as_completed(futures):
             on_record(fut.result())
     except BaseException:

@@ -14,6 +14,8 @@ The pipeline, in order (each name is loaded on first use, so that ``import ambct
 - ``evaluate``, ``quadratic_cost``  cost.py  the eq.-(7) cost, exactly, with checks
 - ``simulate.simulate``        simulate.py   closed-loop response -> SimResult
 - ``run``                      pipeline.py   all of the above -> RunResult
+- ``sweep.run_sweep``          sweep/        ``run`` over a grid of config values
+                               (``ambctl sweep``), the shared stages run once
 - ``read_saved``               saved.py      a saved run's controllers, the design source
                                of ``run(cfg, saved=...)`` (``ambctl check``)
 - report.py (JSON, CSV, gains), plots.py (PNG), cli.py (the ``ambctl`` command)
@@ -39,7 +41,7 @@ _PUBLIC = {
     "DesignError": "errors", "SimulationError": "errors",
 }
 _MODULES = ("errors", "types", "signals", "config", "model", "design", "loop", "cost",
-            "simulate", "pipeline", "saved", "report", "plots", "cli")
+            "simulate", "pipeline", "sweep", "saved", "report", "plots", "cli")
 __all__ = list(_PUBLIC)
 
 

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import io
 
+import matplotlib as mpl
+import numpy as np
 from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter
+from matplotlib.ticker import FuncFormatter, NullLocator
 
 from .pipeline import RunResult
 
@@ -58,16 +60,104 @@ def _power_of_ten(value, pos=None) -> str:
     return sign + (power if mantissa == "1" else f"{mantissa}×{power}")
 
 
-def _png(fig) -> bytes:
-    for ax in fig.axes:                        # plain-text labels on every log axis
+def _plain_log_labels(fig) -> None:
+    """Plain-text major labels on every log axis (``_power_of_ten``)."""
+    for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
-            if axis.get_scale() in ("log", "symlog"):
+            if axis.get_scale() in ("log", "symlog") and not isinstance(
+                    axis.get_major_formatter(), FuncFormatter):
                 axis.set_major_formatter(FuncFormatter(_power_of_ten))
+
+
+def _minor_ticks_as_lines(fig) -> None:
+    """Draw each unlabelled minor tick and its grid line as one line collection per axis.
+
+    matplotlib makes a ``Tick`` object (two marks, two labels, a grid line) for every
+    minor tick of a log axis, and building and laying out these objects was about a
+    third of a figure's time. When the minor formatter labels none of them (the usual
+    case; a log axis spanning less than a decade labels its minor ticks, and is left to
+    matplotlib), the same marks and grid lines, in the same style, are drawn as two
+    ``LineCollection`` objects instead and the axis's minor locator is set to none. Call
+    it once the axes' limits are final."""
+    plan = []
+    for ax in fig.axes:
+        for axis, name in ((ax.xaxis, "x"), (ax.yaxis, "y")):
+            if isinstance(axis.get_minor_locator(), NullLocator):
+                continue
+            lo, hi = sorted(axis.get_view_interval())
+            locs = np.asarray(axis.get_minorticklocs(), dtype=float)
+            locs = locs[(locs >= lo - 1e-9 * abs(hi - lo)) & (locs <= hi + 1e-9 * abs(hi - lo))]
+            labels = axis.get_minor_formatter().format_ticks(list(locs)) if len(locs) else []
+            if any(labels):
+                continue
+            plan.append((ax, axis, name, locs))
+    for ax, axis, name, locs in plan:          # every locator read before any is changed
+        sample = axis.get_minor_ticks(1)[0]    # the style matplotlib would draw them in
+        axis.set_minor_locator(NullLocator())
+        if not len(locs):
+            continue
+        grid, mark = sample.gridline, sample.tick1line
+        xy = np.zeros((len(locs), 2))
+        xy[:, 0 if name == "x" else 1] = locs
+        blended = ax.get_xaxis_transform() if name == "x" else ax.get_yaxis_transform()
+        if grid.get_visible():
+            ends = np.array([[0.0, 1.0]] * len(locs))
+            segs = (np.stack([np.column_stack([locs, ends[:, 0]]),
+                              np.column_stack([locs, ends[:, 1]])], axis=1)
+                    if name == "x" else
+                    np.stack([np.column_stack([ends[:, 0], locs]),
+                              np.column_stack([ends[:, 1], locs])], axis=1))
+            ax.add_collection(mpl.collections.LineCollection(
+                segs, transform=blended, colors=[grid.get_color()],
+                linewidths=grid.get_linewidth(), linestyles=grid.get_linestyle(),
+                alpha=grid.get_alpha(), zorder=grid.get_zorder()), autolim=False)
+        if mark.get_visible() and mark.get_markersize() > 0:
+            size = mark.get_markersize() * fig.dpi / 72       # [pixels]
+            inward = mpl.rcParams[f"{name}tick.direction"] == "in"
+            end = size if inward else -size
+            seg = [[(0, 0), (0, end)]] if name == "x" else [[(0, 0), (end, 0)]]
+            marks = mpl.collections.LineCollection(
+                seg, offsets=xy, offset_transform=blended, transform=mpl.transforms.IdentityTransform(),
+                colors=[mark.get_color()], linewidths=mark.get_markeredgewidth(),
+                zorder=2.5, clip_on=False)
+            ax.add_collection(marks, autolim=False)
+
+
+def _fixed_titles(fig) -> None:
+    """Axes titles at their default place without matplotlib's measuring pass.
+
+    Before drawing a titled axes, matplotlib measures its y axis's tick labels only to
+    see whether the axis's offset text ('1e-5' above the axis) would meet the title, and
+    moves the title up if so; that pass was about a fifth of a figure's time. Where the
+    y axis has no offset text (and the x axis has no ticks or label at the top), the
+    title stays where matplotlib puts it, and the pass is skipped; otherwise it runs."""
+    for ax in fig.axes:
+        if not ax.get_title() or ax.xaxis.get_ticks_position() != "bottom" or \
+                ax.xaxis.get_label_position() != "bottom":
+            continue
+        fmt = ax.yaxis.get_major_formatter()
+        fmt.set_locs(ax.yaxis.get_majorticklocs())
+        if not fmt.get_offset() and hasattr(ax, "_autotitlepos"):
+            ax._autotitlepos = False           # matplotlib's own flag for a placed title
+
+
+def _png(fig) -> bytes:
+    _plain_log_labels(fig)
+    _minor_ticks_as_lines(fig)
+    _fixed_titles(fig)
     buf = io.BytesIO()
     # zlib level 1: about 20 % larger files than the default 6, drawn the same, and
     # the encoding no longer a tenth of a figure's time
     fig.savefig(buf, format="png", dpi=DPI, pil_kwargs={"compress_level": 1})
     return buf.getvalue()
+
+
+def _tight_layout(fig, **kwargs) -> None:
+    """``Figure.tight_layout`` with the cheap labels and minor ticks already in place (it
+    measures every text, so they must be the ones drawn)."""
+    _plain_log_labels(fig)
+    _minor_ticks_as_lines(fig)
+    fig.tight_layout(**kwargs)
 
 
 def _label_axes(axes, data: dict) -> None:
@@ -187,9 +277,9 @@ def campbell_figure(result: RunResult):
         fig.set_figheight(5 + 0.16 * rows)
         bottom = (0.16 * rows + 0.05) / (5 + 0.16 * rows)
         fig.text(0.02, 0.01, note, va="bottom", ha="left", fontsize="x-small")
-        fig.tight_layout(rect=(0, bottom, 1, 1))
+        _tight_layout(fig, rect=(0, bottom, 1, 1))
     else:
-        fig.tight_layout()
+        _tight_layout(fig)
     return fig
 
 
@@ -324,7 +414,7 @@ def impulse_figure(data: dict):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
     axes[0][0].set_ylabel(data["impulse_label"])
-    fig.tight_layout()
+    _tight_layout(fig)
     return fig
 
 
@@ -396,7 +486,7 @@ def orbit_figure(name: str, d: dict):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="x-small")
     fig.suptitle(d["title"], fontsize="small")
-    fig.tight_layout()
+    _tight_layout(fig)
     return fig
 
 
@@ -590,7 +680,7 @@ def unbalance_figure(d: dict):
         if ax.get_legend_handles_labels()[0]:
             ax.legend(loc="best", fontsize="x-small", ncol=2)
     axes[0].set_title(d["title"], fontsize="x-small", wrap=True)
-    fig.tight_layout()
+    _tight_layout(fig)
     return fig
 
 

@@ -35,14 +35,14 @@ def _figure(figsize, nrows: int = 1, ncols: int = 1, **subplots):
 
 
 def _margins(fig, *, left: float = 0.95, right: float = 0.25, bottom: float = 0.6,
-             top: float = 0.45, hspace: float = 0.12) -> None:
+             top: float = 0.45, hspace: float = 0.12, wspace: float | None = None) -> None:
     """A fixed layout: the margins in inches (``hspace`` as a fraction of the axes
     height), for figures whose labels are known to fit. ``tight_layout`` measures every
     text first, about a third of a figure's time; it stays where the content varies (a
     legend outside the axes, a note of unknown length, titles between panels)."""
     w, h = fig.get_size_inches()
     fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h,
-                        top=1 - top / h, hspace=hspace)
+                        top=1 - top / h, hspace=hspace, wspace=wspace)
 
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -275,11 +275,10 @@ def campbell_figure(result: RunResult):
     if note:                                   # under the axes, where it hides no mode
         rows = note.count("\n") + 1
         fig.set_figheight(5 + 0.16 * rows)
-        bottom = (0.16 * rows + 0.05) / (5 + 0.16 * rows)
         fig.text(0.02, 0.01, note, va="bottom", ha="left", fontsize="x-small")
-        _tight_layout(fig, rect=(0, bottom, 1, 1))
+        _margins(fig, bottom=0.6 + 0.16 * rows + 0.05, top=0.4)
     else:
-        _tight_layout(fig)
+        _margins(fig, top=0.4)
     return fig
 
 
@@ -414,7 +413,7 @@ def impulse_figure(data: dict):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
     axes[0][0].set_ylabel(data["impulse_label"])
-    _tight_layout(fig)
+    _margins(fig, top=0.4, wspace=0.08)
     return fig
 
 
@@ -680,7 +679,7 @@ def unbalance_figure(d: dict):
         if ax.get_legend_handles_labels()[0]:
             ax.legend(loc="best", fontsize="x-small", ncol=2)
     axes[0].set_title(d["title"], fontsize="x-small", wrap=True)
-    _tight_layout(fig)
+    _margins(fig, top=0.5, hspace=0.12)    # room for a title wrapped on three lines
     return fig
 
 

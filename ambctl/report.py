@@ -622,7 +622,7 @@ def simulation_part(result: RunResult, *, source: str | None = None) -> dict | N
 
 
 def output_files(result: RunResult, *, source: str | None = None,
-                 plots: bool = True) -> dict[str, bytes]:
+                 plots: bool = True, workers: int | None = None) -> dict[str, bytes]:
     """Every output file of a run, by file name: the files of each stage that ran, and
     ``summary.md`` (every design's key figures in one table) when there are designs,
     and ``summary.png`` (the sign-off image, ``report_summary``) when the analyse stage
@@ -630,17 +630,52 @@ def output_files(result: RunResult, *, source: str | None = None,
 
     A run that failed a check gets its summaries (with ``status: failed`` and the
     reasons) but no gain files and no plots, so nothing usable is mistaken for a success.
+
+    With plots on, the stages' files (the analyse stage's part by part) are made in this
+    process and one forked worker where two cores are usable (``ambctl.workers``); the
+    files and their order are the same as made in turn.
+
+    Parameters
+    ----------
+    result : RunResult
+        The run.
+    source : str, optional
+        The config file, named in design.json.
+    plots : bool
+        Whether to draw the plots.
+    workers : int, optional
+        1: make the files in turn in this process; default ``workers.default_workers()``.
+
+    Returns
+    -------
+    dict of str to bytes
     """
     from .pipeline import stage
     from .report_scenarios import summary_markdown
     from .report_summary import summary_files
+    from .workers import run_jobs
 
-    files = {}
+    jobs, first = [], []
     for name in result.stages:
-        files.update(stage(name).files_of(result, source=source, plots=plots))
+        if plots and stage(name).files == "ambctl.report:analysis_files":
+            for p in result.analysis:           # the sign-off's plots, part by part
+                first.append(len(jobs))
+                jobs.append(lambda p=p: analysis_files(result, source=source, plots=plots,
+                                                       parts=(p,)))
+        else:
+            if name == "simulate":
+                first.append(len(jobs))
+            jobs.append(lambda name=name: stage(name).files_of(result, source=source,
+                                                                plots=plots))
     if result.designs:
-        files["summary.md"] = summary_markdown(result).encode()
-        files.update(summary_files(result, plots=plots))
+        first.append(len(jobs))
+        jobs.append(lambda: {"summary.md": summary_markdown(result).encode(),
+                             **summary_files(result, plots=plots)})
+    # the jobs with the most figures first: each process takes the next one when free
+    order = first + [k for k in range(len(jobs)) if k not in first]
+    files = {}
+    for part in run_jobs(jobs, workers=workers if plots else 1, order=order):
+        files.update(part)
     return files
 
 
@@ -731,9 +766,11 @@ def analysis_summary(result: RunResult, kind: str) -> dict | None:
 
 
 def analysis_files(result: RunResult, *, source: str | None = None,
-                   plots: bool = True) -> dict[str, bytes]:
+                   plots: bool = True, parts: tuple[str, ...] | None = None
+                   ) -> dict[str, bytes]:
     """The analyse stage's plots (its figures are in design.json), for a run that passed
-    (same parameters as ``model_files``)."""
+    (same parameters as ``model_files``; ``parts``: only these sign-off parts' plots,
+    default all)."""
     from .signoff import AnalysisInput, part
 
     if not (plots and result.analysis and result.passed):
@@ -745,7 +782,7 @@ def analysis_files(result: RunResult, *, source: str | None = None,
     files = {}
     for name, results in result.analysis.items():
         p = part(name)
-        if p.plot_data and p.plots:
+        if p.plot_data and p.plots and (parts is None or name in parts):
             files.update(p.function("plots")(p.function("plot_data")(results, inp)))
     return files
 

@@ -41,6 +41,11 @@ def child(config: str, out: str, report: str) -> None:
     from ambctl.cli import app                     # what the CLI imports anyway
     import ambctl.pipeline  # noqa: F401
 
+    import ambctl.workers
+    # every figure in this process: a forked worker's CPU time would not be in this
+    # process's process_time (ambctl uses one only when a second core is free)
+    ambctl.workers.default_workers = lambda: 1
+
     t0 = time.process_time()
     import ambctl.plots as plots                   # matplotlib: charged to plotting
     spent = {"import": time.process_time() - t0}

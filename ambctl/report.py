@@ -260,9 +260,9 @@ def response_csv(sim: SimResult, result: RunResult) -> bytes:
                     + [_with_unit(x, u) for x, u in zip(plant.inputs, units)]
                     + [_with_unit(f"d{x}/dt", rate_unit(u))
                        for x, u in zip(plant.inputs, units)])
-    data = np.vstack([sim.t[None, :], sim.x, sim.u, sim.v]).T
-    for row in data:
-        writer.writerow([f"{x:.10g}" for x in row])
+    from .report_scenarios import csv_numbers
+
+    buf.write(csv_numbers(np.vstack([sim.t[None, :], sim.x, sim.u, sim.v]).T))
     return buf.getvalue().encode()
 
 

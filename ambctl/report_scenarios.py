@@ -17,6 +17,29 @@ import textwrap
 import numpy as np
 
 
+def csv_numbers(data) -> str:
+    """The rows of a 2-D array as CSV lines, each number with 10 significant digits
+    (``%.10g``: ``nan``, ``inf``, ``-0`` as Python writes them), one ``\\n`` after each
+    row: what ``csv.writer`` writes for the rows of ``f"{x:.10g}"`` strings (a number's
+    text holds no comma or quote, so nothing is quoted), at about half its cost.
+
+    Parameters
+    ----------
+    data : (rows, columns) array_like
+        The numbers.
+
+    Returns
+    -------
+    str
+        The CSV lines, without a header.
+    """
+    data = np.asarray(data, dtype=float)
+    if data.ndim != 2:
+        raise ValueError(f"expected a 2-D array, got shape {data.shape}")
+    line = ",".join(["%.10g"] * data.shape[1]) + "\n"
+    return "".join(line % tuple(row) for row in data.tolist())
+
+
 def _safe(name: str) -> str:
     """A scenario or controller name as a file-name part."""
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
@@ -123,10 +146,8 @@ def scenario_csv(run, phys_names: dict, input_units) -> bytes:
             header.append(f"{n} voltage [V]")
             cols.append(res.voltage[i])
     buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(header)
-    for row in np.vstack(cols).T:
-        writer.writerow([f"{x:.10g}" for x in row])
+    csv.writer(buf, lineterminator="\n").writerow(header)
+    buf.write(csv_numbers(np.vstack(cols).T))
     return buf.getvalue().encode()
 
 

@@ -87,6 +87,13 @@ class ReducedModel:
     notes : tuple of str
         What the reduction found worth saying: SLICOT's warnings, a response error above
         ``RESPONSE_ERROR_NOTE``, skipped modes.
+    error_grid_hz : (N,) ndarray or None
+        The frequencies [Hz] the response error was measured at (``frequency_grid``);
+        None when not measured.
+    sigma_full, sigma_reduced : (N,) ndarray or None
+        σ̄ of the full and the reduced model's input-to-sensor response at
+        ``error_grid_hz`` (``max_singular_values``: inf at an undamped pole), kept from
+        the error's responses for the reduction plot; None when not measured.
     """
 
     plant: Plant
@@ -102,6 +109,9 @@ class ReducedModel:
     not_retained_hz: tuple[float, ...] = ()
     stability_tol: float = float("nan")
     notes: tuple[str, ...] = ()
+    error_grid_hz: np.ndarray | None = None
+    sigma_full: np.ndarray | None = None
+    sigma_reduced: np.ndarray | None = None
 
     def __post_init__(self):
         _freeze(self)
@@ -372,7 +382,8 @@ def _natural_frequencies(A: np.ndarray) -> np.ndarray:
     return np.sort(np.abs(lam[lam.imag >= -1e-9 * max(1.0, np.max(np.abs(lam)))])) / (2 * np.pi)
 
 
-def frequency_matches(reduced: Plant, full: Plant) -> tuple[FrequencyMatch, ...]:
+def frequency_matches(reduced: Plant, full: Plant, *, reduced_hz: np.ndarray | None = None,
+                      full_hz: np.ndarray | None = None) -> tuple[FrequencyMatch, ...]:
     """Each retained natural frequency |λ|/2π against a full-model one, one to one.
 
     Pairs are taken in order of their relative distance |f_r - f_f| / f_f, nearest
@@ -385,13 +396,16 @@ def frequency_matches(reduced: Plant, full: Plant) -> tuple[FrequencyMatch, ...]
     ----------
     reduced, full : Plant
         The reduced and the full plant.
+    reduced_hz, full_hz : ndarray, optional
+        Their natural frequencies [Hz] (``_natural_frequencies``), when already known.
 
     Returns
     -------
     tuple of FrequencyMatch
         In ascending order of the reduced frequencies.
     """
-    fr, ff = _natural_frequencies(reduced.A), _natural_frequencies(full.A)
+    fr = _natural_frequencies(reduced.A) if reduced_hz is None else reduced_hz
+    ff = _natural_frequencies(full.A) if full_hz is None else full_hz
     if not fr.size or not ff.size:
         return ()
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -414,7 +428,8 @@ def frequency_matches(reduced: Plant, full: Plant) -> tuple[FrequencyMatch, ...]
     return tuple(out)
 
 
-def not_retained(matches: tuple[FrequencyMatch, ...], full: Plant) -> tuple[float, ...]:
+def not_retained(matches: tuple[FrequencyMatch, ...], full: Plant, *,
+                 full_hz: np.ndarray | None = None) -> tuple[float, ...]:
     """Full-model natural frequencies up to the highest retained one that no retained
     frequency is matched to (``frequency_matches``): the modes the reduction skipped.
 
@@ -424,6 +439,8 @@ def not_retained(matches: tuple[FrequencyMatch, ...], full: Plant) -> tuple[floa
         The retained frequencies' matches.
     full : Plant
         The full plant.
+    full_hz : ndarray, optional
+        Its natural frequencies [Hz], when already known.
 
     Returns
     -------
@@ -432,7 +449,7 @@ def not_retained(matches: tuple[FrequencyMatch, ...], full: Plant) -> tuple[floa
     """
     if not matches:
         return ()
-    ff = _natural_frequencies(full.A)
+    ff = _natural_frequencies(full.A) if full_hz is None else full_hz
     top = max(m.reduced_hz for m in matches)
     left = list(ff[ff <= top])
     for m in matches:              # each match takes its full-model frequency (the nearest)
@@ -468,7 +485,9 @@ def hz_list(freqs, *, limit: int = 8) -> str:
     return ", ".join(text) + (", ..." if len(groups) > limit else "") + " Hz"
 
 
-def frequency_grid(reduced: Plant, full: Plant, f_max: float, n: int = 400) -> np.ndarray:
+def frequency_grid(reduced: Plant, full: Plant, f_max: float, n: int = 400, *,
+                   reduced_hz: np.ndarray | None = None,
+                   full_hz: np.ndarray | None = None) -> np.ndarray:
     """Frequencies for response comparisons.
 
     Parameters
@@ -479,6 +498,8 @@ def frequency_grid(reduced: Plant, full: Plant, f_max: float, n: int = 400) -> n
         Highest frequency [Hz].
     n : int
         Points of the logarithmic part.
+    reduced_hz, full_hz : ndarray, optional
+        Their natural frequencies [Hz], when already known.
 
     Returns
     -------
@@ -486,8 +507,9 @@ def frequency_grid(reduced: Plant, full: Plant, f_max: float, n: int = 400) -> n
         A log grid from f_max/1e4 to f_max [Hz], plus both models' natural frequencies in
         range (where the peaks are), sorted.
     """
-    f = np.concatenate([np.logspace(np.log10(f_max) - 4, np.log10(f_max), n),
-                        _natural_frequencies(full.A), _natural_frequencies(reduced.A)])
+    ff = _natural_frequencies(full.A) if full_hz is None else full_hz
+    fr = _natural_frequencies(reduced.A) if reduced_hz is None else reduced_hz
+    f = np.concatenate([np.logspace(np.log10(f_max) - 4, np.log10(f_max), n), ff, fr])
     return np.unique(f[(f > 0) & (f <= f_max)])
 
 
@@ -575,9 +597,13 @@ def max_singular_values(plant: Plant, f: np.ndarray) -> np.ndarray:
     (N,) ndarray
         σ̄(G(j 2π f)) [V per input unit] (``frequency_response``).
     """
+    return _sigma_of(frequency_response(plant, f))
+
+
+def _sigma_of(G: np.ndarray) -> np.ndarray:
+    """σ̄ at each frequency of a response (N, p, m); inf where it is not finite."""
     from .signoff.freqresp import sigma_max
 
-    G = frequency_response(plant, f)
     ok = np.isfinite(G).all(axis=(1, 2))
     out = np.full(G.shape[0], np.inf)      # infinite at an undamped pole
     if ok.any():
@@ -683,10 +709,18 @@ def reduce(model: RotorModel, *, method: str, masters=(), modes: int | None = No
         return ReducedModel(**common, frequencies=(), response_error=None,
                             response_error_up_to_hz=float(error_up_to_hz or np.nan),
                             notes=tuple(notes))
-    matches = frequency_matches(plant, full)
-    skipped = not_retained(matches, full)
+    # each model's eigenvalues and responses once: the error, its notes and the
+    # reduction plot (report.reduction_plot_data) all use them
+    fr, ff = _natural_frequencies(plant.A), _natural_frequencies(full.A)
+    matches = frequency_matches(plant, full, reduced_hz=fr, full_hz=ff)
+    skipped = not_retained(matches, full, full_hz=ff)
     f_max = error_up_to_hz or 1.5 * max((m.reduced_hz for m in matches), default=1.0)
-    err = response_error(plant, full, f_max)
+    err = grid = sig_f = sig_r = None
+    if full.Cy is not None and plant.Cy is not None and full.outputs and full.inputs:
+        grid = frequency_grid(plant, full, f_max, reduced_hz=fr, full_hz=ff)
+        Gf, Gr = frequency_response(full, grid), frequency_response(plant, grid)
+        err = relative_peak_error(Gf, Gr)        # = response_error(plant, full, f_max)
+        sig_f, sig_r = _sigma_of(Gf), _sigma_of(Gr)
     if skipped:
         notes.append(f"{len(skipped)} full-model natural frequencies below the highest "
                      f"retained one ({max(m.reduced_hz for m in matches):.4g} Hz) are not "
@@ -697,4 +731,5 @@ def reduce(model: RotorModel, *, method: str, masters=(), modes: int | None = No
                      f"input-to-sensor response in that range")
     return ReducedModel(**common, frequencies=matches, response_error=err,
                         response_error_up_to_hz=float(f_max), not_retained_hz=skipped,
-                        notes=tuple(notes))
+                        notes=tuple(notes), error_grid_hz=grid, sigma_full=sig_f,
+                        sigma_reduced=sig_r)

@@ -942,13 +942,16 @@ def reduction_plot_data(result: RunResult) -> dict:
     red = result.reduced
     if red is None or red.response_error is None:
         return {}
-    f = frequency_grid(red.plant, red.full, red.response_error_up_to_hz)
+    if red.error_grid_hz is not None:          # kept from the reduce stage's error
+        f, s_full, s_red = red.error_grid_hz, red.sigma_full, red.sigma_reduced
+    else:
+        f = frequency_grid(red.plant, red.full, red.response_error_up_to_hz)
+        s_full, s_red = max_singular_values(red.full, f), max_singular_values(red.plant, f)
     err = red.response_error
     return {"f": f,
-            "full": {"label": f"full ({red.full.n_states} states)",
-                     "sigma": max_singular_values(red.full, f)},
+            "full": {"label": f"full ({red.full.n_states} states)", "sigma": s_full},
             "reduced": {"label": f"{red.method} ({red.kept_states} states)",
-                        "sigma": max_singular_values(red.plant, f)},
+                        "sigma": s_red},
             "error_percent": None if err is None else 100 * err,
             "up_to_hz": red.response_error_up_to_hz,
             "frequency_label": "frequency [Hz]",

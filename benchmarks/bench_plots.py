@@ -79,8 +79,11 @@ def one(config: str, tmp: Path, k: int) -> dict:
                     str(report)], check=True, capture_output=True, cwd=ROOT)
     data = json.loads(report.read_text())
     plot = sum(data["plots_cpu_s"].values())
+    drawing = plot - data["plots_cpu_s"].get("import", 0.0)
     return {"plot_cpu_s": plot, "process_cpu_s": data["process_cpu_s"],
-            "share": plot / data["process_cpu_s"], "by_function_s": data["plots_cpu_s"]}
+            "share": plot / data["process_cpu_s"],
+            "share_without_import": drawing / data["process_cpu_s"],
+            "by_function_s": data["plots_cpu_s"]}
 
 
 def main() -> None:
@@ -94,19 +97,24 @@ def main() -> None:
     for c in CONFIGS:
         r = runs[c]
         med = {key: statistics.median(x[key] for x in r)
-               for key in ("plot_cpu_s", "process_cpu_s", "share")}
+               for key in ("plot_cpu_s", "process_cpu_s", "share", "share_without_import")}
         results.append({"benchmark": f"plot_share_{c}",
                         "cmd": f"ambctl simulate configs/{c}.yaml --out DIR",
                         "repeat": REPEAT, "goal_share": GOAL,
                         "plot_cpu_median_s": med["plot_cpu_s"],
                         "process_cpu_median_s": med["process_cpu_s"],
                         "share_median": med["share"], "met": med["share"] <= GOAL,
+                        "share_without_import_median": med["share_without_import"],
                         "before": BEFORE.get(c), "runs": r,
                         "note": "plotting = importing ambctl.plots (matplotlib) + every "
                                 "ambctl.plots.*_plots call, CPU time (process_time); BLAS "
-                                "on one thread (benchmarks/pinned.py)"})
+                                "on one thread (benchmarks/pinned.py); every figure in the "
+                                "measured process (no worker). share_without_import: the "
+                                "same without the matplotlib import, which the process "
+                                "pays with plots off too (python-control imports pyplot)"})
         print(f"{c}: plotting {med['plot_cpu_s']:.2f} s of {med['process_cpu_s']:.2f} s "
-              f"CPU = {100 * med['share']:.1f} % (goal {100 * GOAL:.0f} %)")
+              f"CPU = {100 * med['share']:.1f} % (goal {100 * GOAL:.0f} %; without the "
+              f"matplotlib import {100 * med['share_without_import']:.1f} %)")
     (RESULTS / "plots.json").write_text(json.dumps(results, indent=2) + "\n")
 
 

@@ -16,7 +16,8 @@ The pipeline, in order (each name is loaded on first use, so that ``import ambct
 - ``run``                      pipeline.py   all of the above -> RunResult
 - ``read_saved``               saved.py      a saved run's controllers, the design source
                                of ``run(cfg, saved=...)`` (``ambctl check``)
-- report.py (JSON, CSV, gains), plots.py (PNG), cli.py (the ``ambctl`` command)
+- report.py (JSON, CSV, gains), plots.py (PNG), workers.py (a run's files made in
+  this process and one forked worker), cli.py (the ``ambctl`` command)
 
 Every signal is named by what it is and carries its unit (signals.py): ``i_<bearing>``
 [A], ``F_<actuator>`` [N], ``y_<sensor>`` [V], with ``_x``/``_y`` per axis.

@@ -177,7 +177,8 @@ def with_cost(ev: Evaluation, weights: Weights, x0, u0=None) -> Evaluation:
 
 
 def full_model_check(controller: Controller, full: Plant,
-                     projection: np.ndarray | None = None, *, rotor=None) -> Check:
+                     projection: np.ndarray | None = None, *, rotor=None,
+                     advice=None) -> Check:
     """Whether a design on the (reduced) plant stabilises the full model (spillover).
 
     Parameters
@@ -191,6 +192,9 @@ def full_model_check(controller: Controller, full: Plant,
     rotor : RotorModel, optional
         The FE model, to name the bearing, actuator or sensor where an unstable mode is
         largest.
+    advice : callable, optional
+        ``(LoopPole) -> str``: what to change, given the most unstable pole
+        (``ambctl.advice.mode_advice``), added to a failure's detail.
 
     Returns
     -------
@@ -198,7 +202,8 @@ def full_model_check(controller: Controller, full: Plant,
         ``full_model_stable``, with the largest real part and the smallest damping ratio
         of the full closed loop's poles; when it fails, which mode is unstable: its
         frequency, whirl and the station (node position [m], and the device there) where
-        the plant part of its eigenvector is largest (``ambctl.loop_modes``).
+        the plant part of its eigenvector is largest (``ambctl.loop_modes``), and the
+        advice.
     """
     A = close(controller, full, projection=projection).A
     poles = np.linalg.eigvals(A)
@@ -212,7 +217,12 @@ def full_model_check(controller: Controller, full: Plant,
         from .loop_modes import instability_text, rotor_states, spectrum
 
         states = rotor_states(full, rotor)
-        text = instability_text(spectrum(A, states, offset=controller.order), states)
+        spec = spectrum(A, states, offset=controller.order)
+        text = instability_text(spec, states)
         if text:
             detail += f"; {text}"
+        if advice is not None and spec.unstable.size:
+            extra = advice(spec.pole(int(spec.unstable[0]), states))
+            if extra:
+                detail += f"; {extra}"
     return Check("full_model_stable", stable, detail)

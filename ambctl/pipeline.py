@@ -592,9 +592,10 @@ class SynthesisInputs:
     plant: object
     scaling: object = None
     weights: object = None
+    delay: object = None
 
 
-def synthesis_inputs(cfg: Config, plant: Plant) -> SynthesisInputs:
+def synthesis_inputs(cfg: Config, plant: Plant, kind: str | None = None) -> SynthesisInputs:
     """The generalised plant an output-feedback design is synthesised on, with the
     scaling (``ambctl.design.scaling``) and the weights (``design.weights``) it has.
 
@@ -605,11 +606,18 @@ def synthesis_inputs(cfg: Config, plant: Plant) -> SynthesisInputs:
         ``scaling:``).
     plant : Plant
         The (reduced) physical plant with sensors, for mixed sensitivity.
+    kind : str, optional
+        The controller type designed (default ``controller.type``): with
+        ``discretise.design_for_delay`` on for it (``design.delay.delay_model``), the
+        scaled plant gets the DSP's delay as a Padé approximation at its inputs before
+        the weights are applied.
 
     Returns
     -------
     SynthesisInputs
+        ``delay`` the ``DelayModel`` (None for ``plant.generalized``).
     """
+    from .design.delay import delay_model, with_input_delay
     from .design.generalized import from_matrices, mixed_sensitivity
     from .design.scaling import resolve_scaling, scale_plant
     from .design.weights import resolve_filters
@@ -621,8 +629,16 @@ def synthesis_inputs(cfg: Config, plant: Plant) -> SynthesisInputs:
                                         "D22")}, u=plant.inputs))
     scaling = resolve_scaling(cfg, plant)
     w = resolve_filters(cfg.weights, scaling)
-    P = mixed_sensitivity(scale_plant(plant, scaling), W1=w.W1, W2=w.W2, W3=w.W3)
-    return SynthesisInputs(P, scaling, w)
+    kind = kind if kind is not None else (cfg.controller.type if cfg.controller else None)
+    delay = delay_model(cfg, kind) if kind is not None else None
+    G = scale_plant(plant, scaling)
+    if delay is not None and delay.applied:
+        from dataclasses import replace
+
+        G = with_input_delay(G, delay.delay_s, delay.pade_order)
+        delay = replace(delay, states=G.n_states - plant.n_states)
+    P = mixed_sensitivity(G, W1=w.W1, W2=w.W2, W3=w.W3)
+    return SynthesisInputs(P, scaling, w, delay)
 
 
 def _assumption_problems(cfg: Config, kind: str, P) -> list[Problem]:
@@ -649,7 +665,7 @@ def _output_feedback(cfg: Config, kind: str, plant: Plant, full: Plant | None, r
     from .design.scaling import unscale
 
     ctype = get(kind)
-    given = synthesis_inputs(cfg, plant)
+    given = synthesis_inputs(cfg, plant, kind)
     P = given.plant
     violated = _assumption_problems(cfg, kind, P)
     if violated:
@@ -660,11 +676,37 @@ def _output_feedback(cfg: Config, kind: str, plant: Plant, full: Plant | None, r
     ev = design(P, **ctype.options(cfg.controller), **extra)
     # the controller in physical units, the record with the plant the synthesis got
     ev = unscale(ev, given.scaling, plant, weights=given.weights,
-                 design_speed_rpm=cfg.rotor.speed_rpm if cfg.rotor is not None else None)
+                 design_speed_rpm=cfg.rotor.speed_rpm if cfg.rotor is not None else None,
+                 delay=given.delay)
     if full is not None and full.Cy is not None and cfg.rotor is not None:
-        ev = replace(ev, checks=ev.checks + (full_model_check(ev.controller, full,
-                                                              rotor=rotor),))
+        ev = replace(ev, checks=ev.checks + (full_model_check(
+            ev.controller, full, rotor=rotor, advice=_advice(cfg, full, sampled=False)),))
+    if cfg.rotor is not None:
+        from .advice import bandwidth_warning
+
+        warning = bandwidth_warning(cfg, plant)
+        if warning:
+            ev = _with_note(ev, warning)
     return ev
+
+
+def _advice(cfg: Config, full, *, sampled: bool, delay=None):
+    """``(LoopPole) -> str``: what to change when a loop on the full model fails
+    (``ambctl.advice.mode_advice``)."""
+    from .advice import mode_advice
+
+    return lambda pole: mode_advice(cfg, pole, full, sampled=sampled, delay=delay)
+
+
+def _with_note(ev: Evaluation, note: str) -> Evaluation:
+    """The evaluation with a note added to its design record's notes."""
+    from dataclasses import replace
+
+    d = ev.design
+    if d is None or not hasattr(d, "notes"):
+        return ev
+    return replace(ev, controller=replace(ev.controller, design=replace(
+        d, notes=tuple(d.notes) + (note,))))
 
 
 def run(cfg: Config, *, until: str = "simulate", progress: Callable | None = None,
@@ -758,8 +800,9 @@ def _state_feedback(cfg: Config, kind: str, plant: Plant, full, weights, x0, u0,
 
     ev = evaluate(get(kind).design_function()(plant, weights), plant, weights, x0, u0)
     if cfg.rotor is not None and projection is not None:
-        ev = replace(ev, checks=ev.checks + (full_model_check(ev.controller, full,
-                                                              projection, rotor=rotor),))
+        ev = replace(ev, checks=ev.checks + (full_model_check(
+            ev.controller, full, projection, rotor=rotor,
+            advice=_advice(cfg, full, sampled=False)),))
     return ev
 
 
@@ -806,8 +849,8 @@ def _bearing_axes(cfg: Config, kind: str, plant: Plant, full, weights, x0, u0,
     ev = ctype.design_function()(plant, rotor, rate_hz=_rate_hz(cfg),
                                  **ctype.options(cfg.controller))
     if full is not None and full.Cy is not None:
-        ev = replace(ev, checks=ev.checks + (full_model_check(ev.controller, full,
-                                                              rotor=rotor),))
+        ev = replace(ev, checks=ev.checks + (full_model_check(
+            ev.controller, full, rotor=rotor, advice=_advice(cfg, full, sampled=False)),))
     if weights is not None and x0 is not None:
         ev = with_cost(ev, weights, x0, u0)
     return ev
@@ -900,8 +943,12 @@ def _discretise_all(cfg: Config, designs: dict, plant: Plant, full, projection,
                                                               detail),))
             continue
         discrete[kind], sampled[kind], where[kind] = Kd, loop, on
+        full_model = on == "full model"
         check = sampled_check(loop, cont, states=rotor_states(full, rotor)
-                              if on == "full model" else None)
+                              if full_model else None,
+                              advice=_advice(cfg, full, sampled=True,
+                                             delay=getattr(ev.design, "delay", None))
+                              if full_model and cfg.rotor is not None else None)
         check = replace(check, detail=f"{check.detail} (on the {on}, "
                                       f"{d.method}, {d.delay_samples} sample"
                                       f"{'s' if d.delay_samples != 1 else ''} of delay)")

@@ -81,7 +81,8 @@ def _synthesis_summary(ev: Evaluation, channels: dict | None) -> dict:
                 " (not scaled: the controller stored is its controller)"))
     return {"scaling": None if d.scaling is None else d.scaling.as_dict(),
             "weights": None if d.weights is None else d.weights.as_dict(),
-            "design_speed_rpm": d.design_speed_rpm}
+            "design_speed_rpm": d.design_speed_rpm,
+            "design_for_delay": None if d.delay is None else d.delay.as_dict()}
 
 
 def _least_damped_hz(loop) -> float:
@@ -1097,6 +1098,8 @@ def text_summary(result: RunResult) -> str:
             text = get(ev.controller.kind).text_function() or _output_feedback_text
             head += "  " + text(ev)
         lines.append(head + tail)
+        lines += [f"  {n}" for n in getattr(ev.design, "notes", ()) or ()
+                  if isinstance(n, str) and n.startswith("warning: ")]
     lines += [f"{kind:<10} FAILED  {msg}" for kind, msg in result.errors.items()]
     lines += _sampled_lines(result)
     from .report_scenarios import scenario_lines

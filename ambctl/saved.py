@@ -516,8 +516,11 @@ def effective_config(cfg, saved: SavedRun):
     rate = sd["rate_hz"]
     if d is not None and abs(d.rate_hz - rate) <= 1e-9 * rate:
         rate = d.rate_hz                        # as configured (8000, not 7999.99...)
+    # how the design modelled the delay is the design's, not the discrete controller's
+    design_keys = ({} if d is None else {"design_for_delay": d.design_for_delay,
+                                         "delay_pade_order": d.delay_pade_order})
     new = DiscretiseSection(rate_hz=rate, method=sd["method"], prewarp_hz=sd["prewarp_hz"],
-                            delay_samples=sd["delay_samples"])
+                            delay_samples=sd["delay_samples"], **design_keys)
     used = f"the saved discrete controllers are used, as the DSP runs them ({_describe(sd)})"
     if d is None:
         warnings.append(f"discretise: not in the config; {used}")

@@ -86,7 +86,7 @@ def check_physics(cfg: Config) -> list[Problem]:
     if cfg.checks is not None:
         problems += _gate_problems(cfg)
     if cfg.controller is not None:
-        problems += _weights_presence(cfg) + pid_problems(cfg)
+        problems += _weights_presence(cfg) + pid_problems(cfg) + _delay_problems(cfg)
     if cfg.weights is not None and cfg.controller is None:
         problems.append(Problem("controller", "required with weights, but missing"))
     weights = _weight_problems(cfg) + requirement_problems(cfg)
@@ -105,6 +105,26 @@ def check_physics(cfg: Config) -> list[Problem]:
     paths = {p.path for p in weights}
     return weights + [p for p in check_design(cfg, build_plant(cfg.plant))
                       if p.path not in paths]
+
+
+def _delay_problems(cfg: Config) -> list[Problem]:
+    """``discretise.design_for_delay: true`` needs a design it applies to: hinf or
+    h2hinf on mixed-sensitivity weights (not ``plant.generalized``)."""
+    from ..design.registry import GENERALIZED_PLANT, names
+
+    d = cfg.discretise
+    if d is None or d.design_for_delay is not True:
+        return []
+    generalized = cfg.plant is not None and cfg.plant.generalized is not None
+    kinds = [k for k in cfg.kinds if k in names(designed_on=GENERALIZED_PLANT)]
+    if kinds and not generalized:
+        return []
+    why = ("plant.generalized has no plant input to put the delay at" if generalized else
+           f"none of the designs ({', '.join(cfg.kinds)}) is designed on mixed-sensitivity "
+           f"weights")
+    return [Problem("discretise.design_for_delay",
+                    f"true applies to hinf and h2hinf on mixed-sensitivity weights; {why} "
+                    f"(give false or auto)")]
 
 
 def _weight_problems(cfg: Config) -> list[Problem]:

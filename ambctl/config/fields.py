@@ -384,6 +384,28 @@ Whole = Annotated[int, BeforeValidator(_as_whole),
                   WithJsonSchema({"type": "integer", "minimum": 0})]
 
 
+def _as_auto_bool(value: Any):
+    if isinstance(value, bool) or value == "auto":
+        return value
+    raise ValueError(f"expected true, false or auto, got {short(value)}")
+
+
+#: true, false or "auto" (e.g. discretise.design_for_delay)
+AutoBool = Annotated[Union[bool, Literal["auto"]], BeforeValidator(_as_auto_bool),
+                     WithJsonSchema({"anyOf": [{"type": "boolean"}, {"const": "auto"}]})]
+
+
+def _as_pade_order(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 4:
+        raise ValueError(f"expected a whole number from 1 to 4, got {short(value)}")
+    return value
+
+
+#: the order of a Padé approximation of a delay, 1 to 4
+PadeOrder = Annotated[int, BeforeValidator(_as_pade_order),
+                      WithJsonSchema({"type": "integer", "minimum": 1, "maximum": 4})]
+
+
 def _as_positive_or_list(unit: str):
     def check(value: Any) -> float | tuple[float, ...]:
         if isinstance(value, (list, tuple)):

@@ -7,8 +7,8 @@ from typing import Annotated, Literal, Union
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr,
                       ValidationInfo, WithJsonSchema, field_validator, model_validator)
 
-from .fields import (ControllerType, Count, InputWeightSpec, Matrix, Names, Number, Seconds,
-                     Vector, WeightSpec, Whole,
+from .fields import (AutoBool, ControllerType, Count, InputWeightSpec, Matrix, Names, Number,
+                     PadeOrder, Seconds, Vector, WeightSpec, Whole,
                      angle_deg, choice, negative, non_negative, positive, positive_or_list)
 
 class _Section(BaseModel):
@@ -271,6 +271,13 @@ class DiscretiseSection(_Section):
         None, description="tustin only: frequency [Hz] below rate_hz/2 where the discrete "
                           "response equals the continuous one")
     delay_samples: Whole = Field(1, description="computation delay [samples]")
+    design_for_delay: AutoBool = Field(
+        "auto", description="hinf, h2hinf: design for the DSP's lag, a Padé approximation "
+                            "of (delay_samples + 1/2)/rate_hz [s] at the plant inputs: "
+                            "true, false, or auto (on for requirement weights "
+                            "weights.bandwidth_hz ..., off for explicit W1, W2, W3)")
+    delay_pade_order: PadeOrder = Field(
+        2, description="order of that Padé approximation on each input (1 to 4)")
 
     @field_validator("prewarp_hz")
     @classmethod

@@ -395,12 +395,17 @@ class ScaledDesign(HinfDesign):
         came from.
     design_speed_rpm : float or None
         The rotor speed the design plant is linearised at [rpm].
+    delay : ambctl.design.delay.DelayModel or None
+        Whether the synthesis plant carried the DSP's delay
+        (``discretise.design_for_delay``): its states then follow the plant's, before
+        the weights'.
     """
 
     synthesis_plant: object = None
     scaling: Scaling | None = None
     weights: object = None
     design_speed_rpm: float | None = None
+    delay: object = None
 
 
 def requirements_missed(weights, gamma: float) -> str:
@@ -432,7 +437,8 @@ def requirements_missed(weights, gamma: float) -> str:
             "bandwidth_hz, a larger sensitivity_peak, max_current_a or roll_off_hz")
 
 
-def unscale(ev, scaling: Scaling, plant, *, weights=None, design_speed_rpm=None):
+def unscale(ev, scaling: Scaling, plant, *, weights=None, design_speed_rpm=None,
+            delay=None):
     """A design on the scaled plant, with its controller and plant in physical units.
 
     Parameters
@@ -447,6 +453,8 @@ def unscale(ev, scaling: Scaling, plant, *, weights=None, design_speed_rpm=None)
         The weights, for the record.
     design_speed_rpm : float, optional
         The design speed, for the record.
+    delay : DelayModel, optional
+        Whether the synthesis plant carried the DSP's delay, for the record.
 
     Returns
     -------
@@ -472,7 +480,7 @@ def unscale(ev, scaling: Scaling, plant, *, weights=None, design_speed_rpm=None)
     if missed:
         base["notes"] = tuple(base["notes"]) + (missed,)
     record = ScaledDesign(**base, synthesis_plant=Ps, scaling=scaling, weights=weights,
-                          design_speed_rpm=design_speed_rpm)
+                          design_speed_rpm=design_speed_rpm, delay=delay)
     K = replace(K, design=record)
     loop = ev.loop if identity else close_generalized(Pp, K)
     return replace(ev, controller=K, loop=loop)

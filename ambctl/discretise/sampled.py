@@ -282,7 +282,8 @@ def loop_with_poles(A_cl, plant: DiscreteStateSpace, controller: DiscreteStateSp
                        least_damped=complex(poles[i]) if poles.size else 0j)
 
 
-def sampled_check(loop: SampledLoop, continuous_poles, *, states=None) -> Check:
+def sampled_check(loop: SampledLoop, continuous_poles, *, states=None,
+                  advice=None) -> Check:
     """Whether the sampled loop keeps the stability the continuous loop has.
 
     Parameters
@@ -295,13 +296,17 @@ def sampled_check(loop: SampledLoop, continuous_poles, *, states=None) -> Check:
         The rotor's DOFs in the loop's plant part (``ambctl.loop_modes.rotor_states``),
         to say which mode is unstable: its frequency (on its own branch, not its alias),
         whirl and the station where it is largest.
+    advice : callable, optional
+        ``(LoopPole) -> str``: what to change, given the most unstable pole
+        (``ambctl.advice.mode_advice``), added to the detail when the check fails.
 
     Returns
     -------
     Check
         ``sampled_loop_stable``: fails when the continuous loop is stable and the
         sampled one is not (a design that the sample rate or the delay loses); the
-        detail then names the unstable mode (``ambctl.loop_modes.instability_text``).
+        detail then names the unstable mode (``ambctl.loop_modes.instability_text``)
+        and, with ``advice``, what to change.
     """
     cont_stable = bool(np.all(np.real(continuous_poles) < 0))
     detail = (f"largest |z| = {loop.max_modulus:.6f} at {1 / loop.dt:g} Hz, least damping "
@@ -310,9 +315,14 @@ def sampled_check(loop: SampledLoop, continuous_poles, *, states=None) -> Check:
     if not loop.stable:
         from ..loop_modes import instability_text, spectrum
 
-        text = instability_text(spectrum(loop.A, states, offset=0, dt=loop.dt), states)
+        spec = spectrum(loop.A, states, offset=0, dt=loop.dt)
+        text = instability_text(spec, states)
         if text:
             detail += f"; {text}"
+        if advice is not None and cont_stable and spec.unstable.size:
+            extra = advice(spec.pole(int(spec.unstable[0]), states))
+            if extra:
+                detail += f"; {extra}"
     return Check("sampled_loop_stable", loop.stable or not cont_stable, detail)
 
 

@@ -6,6 +6,8 @@
   the modal mass); a loop with a real unstable pole p needs a crossover above about 2p
   (Skogestad & Postlethwaite [1]_, §5.9: "we need ω_c > 2p approximately"), so a
   bandwidth below p cannot be reached and one below 2p leaves little margin.
+- ``current_warning``: a requirement ``weights.max_current_a`` below twice the current
+  per air gap that only cancels a bearing's negative stiffness, |k_s| h0 / k_i.
 - ``culprit_mode``: the full model's undamped mode (of (M, K), K with the bearings'
   negative stiffness: the modes ``reduce: {method: modal}`` retains, lowest first)
   that an unstable closed-loop pole is made of, by its M-weighted participation in the
@@ -91,6 +93,61 @@ def bandwidth_warning(cfg, plant) -> str:
             f"{roll_text}")
 
 
+#: the controller's current per air gap near crossover, as a multiple of the current
+#: that only cancels the negative stiffness (a stiffness of 2-3 |k_s| is usual)
+CURRENT_RATIO = 2.0
+
+
+def current_warning(cfg) -> str:
+    """A warning when ``weights.max_current_a`` cannot hold the negative stiffness.
+
+    With the machine scaling, ``max_current_a`` is the controller's current for a
+    displacement of one air gap h0 at high frequency. Cancelling a bearing's negative
+    stiffness alone takes |k_s| h0 / k_i per air gap (for a bias given as force, gap and
+    current: k_i = 4 p0/i0, k_s = -4 p0/h0, so exactly the bias current i0); a stable
+    loop needs about ``CURRENT_RATIO`` times that near crossover, which a W2 that limits
+    |KS| to max_current_a forbids (the design's γ then rises above 1).
+
+    Parameters
+    ----------
+    cfg : Config
+        A rotor config with requirement weights and machine scaling.
+
+    Returns
+    -------
+    str
+        The warning (starting with ``WARNING``), or "".
+    """
+    from .design.scaling import scaling_mode
+    from .model.magnets import pair_coefficients
+
+    w = cfg.weights
+    amax = getattr(w, "max_current_a", None) if w is not None else None
+    if amax is None or cfg.rotor is None or scaling_mode(cfg) != "machine":
+        return ""
+    need = []
+    for b in cfg.rotor.bearings:
+        if b.bias is None:
+            continue
+        k_i, k_s = pair_coefficients(force=b.bias.force, gap=b.bias.gap,
+                                     current=b.bias.current)
+        k_i = b.k_i if b.k_i is not None else k_i
+        k_s = b.k_s if b.k_s is not None else k_s
+        need.append((abs(k_s) * b.bias.gap / k_i, b.name, k_i, k_s, b.bias.gap))
+    if not need:
+        return ""
+    i_c, name, k_i, k_s, h0 = max(need)
+    if amax >= CURRENT_RATIO * i_c:
+        return ""
+    return (f"{WARNING}weights.max_current_a = {amax:g} A (the controller's current per air "
+            f"gap of displacement above roll_off_hz) is less than {CURRENT_RATIO:g} x the "
+            f"{i_c:.3g} A per air gap that only cancels bearing {name}'s negative stiffness "
+            f"(|k_s| h0 / k_i = {abs(k_s):.3g} N/m x {h0 * 1e3:.3g} mm / {k_i:.3g} N/A): a "
+            f"stable loop needs about {CURRENT_RATIO:g}-3 x that near crossover; set "
+            f"weights.max_current_a to at least {CURRENT_RATIO * i_c:.3g} A, or roll_off_hz "
+            f"well above the bandwidth")
+
+
 @dataclass(frozen=True)
 class Culprit:
     """The full model's undamped mode an unstable loop pole is made of.
@@ -152,15 +209,50 @@ def culprit_mode(shape, M, K, *, skip: int = 0) -> Culprit | None:
     return Culprit(frequency_hz=f, index=i + 1, modes_to_retain=n, share=float(c[i] / top))
 
 
-def _retain_text(cfg, culprit: Culprit) -> str:
+#: the modes a reduced model should keep: those below this multiple of roll_off_hz (where
+#: the controller's gain has fallen by about this factor squared at most)
+RETAIN_ROLL_OFF_RATIO = 2.0
+
+
+def modes_to_retain(full, up_to_hz: float) -> int:
+    """The ``reduce.modes`` that keeps every undamped mode of (M, K) up to a frequency.
+
+    Parameters
+    ----------
+    full : Plant
+        The full model (M, K with the bearings' negative stiffness).
+    up_to_hz : float
+        The highest frequency to keep [Hz].
+
+    Returns
+    -------
+    int
+        The number of modes with λ ≤ (2π up_to_hz)², the unstable rigid roots (λ < 0)
+        included, as ``reduce: {method: modal}`` counts them.
+    """
+    import scipy.linalg as sla
+
+    w2 = sla.eigh(full.K, full.M, eigvals_only=True)
+    return int(np.sum(w2 <= (2 * math.pi * up_to_hz) ** 2))
+
+
+def _retain_text(cfg, culprit: Culprit, full) -> str:
     r = cfg.reduce
     if r is None:
         return ""
     n = culprit.modes_to_retain
+    roll = getattr(cfg.weights, "roll_off_hz", None) if cfg.weights is not None else None
+    extra = ""
+    if roll is not None:
+        upto = modes_to_retain(full, RETAIN_ROLL_OFF_RATIO * roll)
+        if upto > n:
+            n = upto
+            extra = (f"; {n} keeps every mode below {RETAIN_ROLL_OFF_RATIO:g} x "
+                     f"roll_off_hz = {RETAIN_ROLL_OFF_RATIO * roll:g} Hz")
     if r.method == "modal":
         if r.modes is not None and n <= r.modes:
             return ""
-        return f"retain it in the reduced model: reduce.modes: {n} (now {r.modes})"
+        return f"retain it in the reduced model: reduce.modes: {n} (now {r.modes}){extra}"
     return (f"retain it in the reduced model: reduce: {{method: modal, modes: {n}}} (the "
             f"{r.method} reduction does not keep it)")
 
@@ -221,7 +313,7 @@ def mode_advice(cfg, pole, full, *, sampled: bool, delay=None) -> str:
     elif not sampled:
         todo.append("more roll-off below the mode (W2)")
     if culprit is not None:
-        retain = _retain_text(cfg, culprit)
+        retain = _retain_text(cfg, culprit, full)
         if retain:
             todo.append(retain)
     if todo:

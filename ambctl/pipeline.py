@@ -682,11 +682,11 @@ def _output_feedback(cfg: Config, kind: str, plant: Plant, full: Plant | None, r
         ev = replace(ev, checks=ev.checks + (full_model_check(
             ev.controller, full, rotor=rotor, advice=_advice(cfg, full, sampled=False)),))
     if cfg.rotor is not None:
-        from .advice import bandwidth_warning
+        from .advice import bandwidth_warning, current_warning
 
-        warning = bandwidth_warning(cfg, plant)
-        if warning:
-            ev = _with_note(ev, warning)
+        for warning in (bandwidth_warning(cfg, plant), current_warning(cfg)):
+            if warning:
+                ev = _with_note(ev, warning)
     return ev
 
 

@@ -170,11 +170,11 @@ def test_auto_is_on_for_requirements_and_true_forces_it(tmp_path):
     cfg = _load(d, tmp_path)
     dm = delay_model(cfg, "hinf")
     rate, samples = cfg.discretise.rate_hz, cfg.discretise.delay_samples
-    assert dm.applied and dm.pade_order == 2
+    assert dm.applied and dm.pade_order == 1
     assert dm.delay_s == pytest.approx((samples + 0.5) / rate, rel=1e-15)
     assert not delay_model(cfg, "lqr").applied         # state feedback: not designed so
-    cfg = _load(_spindle(design_for_delay=True, delay_pade_order=1), tmp_path, "t.yaml")
-    assert delay_model(cfg, "hinf").applied and delay_model(cfg, "hinf").pade_order == 1
+    cfg = _load(_spindle(design_for_delay=True, delay_pade_order=2), tmp_path, "t.yaml")
+    assert delay_model(cfg, "hinf").applied and delay_model(cfg, "hinf").pade_order == 2
     cfg = _load(_spindle(design_for_delay=False), tmp_path, "f.yaml")
     assert not delay_model(cfg, "hinf").applied
 

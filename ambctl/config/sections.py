@@ -277,7 +277,9 @@ class DiscretiseSection(_Section):
                             "true, false, or auto (on for requirement weights "
                             "weights.bandwidth_hz ..., off for explicit W1, W2, W3)")
     delay_pade_order: PadeOrder = Field(
-        2, description="order of that Padé approximation on each input (1 to 4)")
+        1, description="order of that Padé approximation on each input (1 to 4; 1 is "
+                       "within 1° of the delay's phase up to 0.6/delay [rad/s], 2 up to "
+                       "1.72/delay)")
 
     @field_validator("prewarp_hz")
     @classmethod

@@ -40,8 +40,6 @@ from ..types import Plant
 
 #: the modes of ``discretise.design_for_delay``
 MODES = ("auto", True, False)
-#: the Padé order used unless ``discretise.delay_pade_order`` says otherwise
-DEFAULT_PADE_ORDER = 2
 
 
 def delay_seconds(rate_hz: float, delay_samples: int) -> float:

@@ -202,3 +202,36 @@ def test_true_without_a_mixed_sensitivity_design_is_an_error(tmp_path):
     with pytest.raises(ConfigError, match=r"discretise\.design_for_delay") as exc:
         _load(d, tmp_path)
     assert "mixed-sensitivity" in str(exc.value)
+
+
+def _public(module):
+    import importlib
+    import inspect
+
+    mod = importlib.import_module(module)
+    return [f"{module}.{a}" for a, o in vars(mod).items()
+            if not a.startswith("_") and inspect.isfunction(o) and o.__module__ == module]
+
+
+@pytest.mark.parametrize("qualname", _public("ambctl.advice") + _public("ambctl.design.delay"))
+def test_numpydoc(qualname):
+    """The new modules' public functions document every parameter (as
+    tests/test_docstrings.py does for the others)."""
+    from numpydoc.validate import validate
+
+    errors = [(c, m) for c, m in validate(qualname)["errors"]
+              if c in {"GL08", "PR01", "PR02", "SS01"}]
+    assert not errors, errors
+
+
+def test_help_imports_no_control():
+    """ambctl --help stays free of python-control, cvxpy and matplotlib."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from typer.testing import CliRunner; from ambctl.cli import app; "
+            "CliRunner().invoke(app, ['--help']); "
+            "print([m for m in ('control', 'cvxpy', 'matplotlib') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, check=True).stdout
+    assert out.strip() == "[]"

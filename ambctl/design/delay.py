@@ -126,7 +126,17 @@ class DelayModel:
 
 
 def requested_text(value) -> str:
-    """``auto``, ``true`` or ``false`` for a config value."""
+    """``auto``, ``true`` or ``false`` for a config value.
+
+    Parameters
+    ----------
+    value : bool or str
+        ``discretise.design_for_delay``.
+
+    Returns
+    -------
+    str
+    """
     return value if isinstance(value, str) else ("true" if value else "false")
 
 

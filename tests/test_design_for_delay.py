@@ -235,3 +235,31 @@ def test_help_imports_no_control():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, check=True).stdout
     assert out.strip() == "[]"
+
+
+@pytest.mark.slow
+def test_h2hinf_designed_for_the_delay_keeps_the_real_plants_channels():
+    """design_for_delay: true on the spindle's H2/H∞ design (planar: 2 coil inputs): the
+    synthesis plant has 2·N more states (N = 1, the Padé order), the controller the same
+    inputs and outputs as without it, its loop on the synthesis plant is the evaluation's
+    loop, and it is checked on the real plant: full model and the sampled loop at 8 kHz
+    with one sample of delay, both stable."""
+    from ambctl import run
+    from ambctl.loop import close_generalized
+
+    sets = ["discretise={rate_hz: 8000, design_for_delay: true}", "output.plots=false"]
+    with_delay = run(load(CONFIGS / "sivrioglu_h2hinf.yaml", sets), until="discretise")
+    ev = with_delay.main
+    d = ev.design
+    assert d.delay.applied and d.delay.states == 2 and d.delay.pade_order == 1
+    assert ev.passed, [c.detail for c in ev.checks if not c.passed]
+    base = run(load(CONFIGS / "sivrioglu_h2hinf.yaml",
+                    ["discretise={rate_hz: 8000, design_for_delay: false}",
+                     "output.plots=false"]), until="design").main
+    assert d.synthesis_plant.order == base.design.synthesis_plant.order + 2
+    assert ev.controller.inputs == base.controller.inputs
+    assert ev.controller.outputs == base.controller.outputs
+    poles = np.sort_complex(close_generalized(d.plant, ev.controller).poles)
+    ref = np.sort_complex(ev.loop.poles)
+    # the same loop matrix: the poles agree to rounding on the scale of the largest
+    assert np.max(np.abs(poles - ref)) <= 1e-8 * np.max(np.abs(ref))

@@ -121,3 +121,34 @@ def test_without_the_delay_the_sampled_check_names_the_mode(tmp_path):
     assert lag == pytest.approx(360 * at * TAU, rel=5e-3)     # printed to 3 digits
     assert "discretise.design_for_delay: true" in detail
     assert "discretise.rate_hz" in detail
+
+
+def test_a_failure_on_a_mode_not_retained_names_it_and_the_reduce_setting():
+    """With reduce.modes: 4 (the rigid roots only) a loop pole made of the first bending
+    mode is named as that mode of (M, K), with the reduce.modes that keeps it and every
+    mode below 2 x roll_off_hz (the 201 Hz and 775 Hz pairs: 8)."""
+    import numpy as np
+    import scipy.linalg as sla
+
+    from ambctl import run
+    from ambctl.advice import mode_advice
+    from ambctl.loop_modes import LoopPole
+
+    cfg = load(RIG, ["reduce.modes=4"])
+    full = run(cfg, until="check").full_plant
+    w2, Psi = sla.eigh(full.K, full.M)
+    f = np.sqrt(np.maximum(w2, 0)) / (2 * np.pi)
+    i = int(np.argmax(f > 100.0))                   # the first bending mode (x or y)
+    assert i == 4 and 195 < f[i] < 205             # after the 4 unstable rigid roots
+    pole = LoopPole(eigenvalue=complex(-0.1, 2 * np.pi * 77.0), z=None, frequency_hz=77.0,
+                    damping_ratio=-0.02, log_decrement=float("nan"), oscillating=True,
+                    whirl=None, whirl_index=0.0, station_m=None, place=None,
+                    shape=Psi[:, i] + 0.05 * Psi[:, 0])
+    text = mode_advice(cfg, pole, full, sampled=False)
+    assert f"the full model's {f[i]:.4g} Hz mode (mode 5 of (M, K), not in the reduced " \
+           "model)" in text
+    assert "reduce.modes: 8 (now 4); 8 keeps every mode below 2 x roll_off_hz = 1000 Hz" \
+        in text
+    # sampled: the phase lag at that mode, 360 f τ
+    text = mode_advice(cfg, pole, full, sampled=True)
+    assert f"{360 * f[i] * TAU:.3g}° of phase at {f[i]:.4g} Hz" in text

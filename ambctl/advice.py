@@ -292,8 +292,10 @@ def mode_advice(cfg, pole, full, *, sampled: bool, delay=None) -> str:
     mode_hz = culprit.frequency_hz if culprit is not None else f
     parts = []
     if culprit is not None:
+        modal = cfg.reduce is not None and cfg.reduce.method == "modal"
         parts.append(f"it is mostly the full model's {culprit.frequency_hz:.4g} Hz mode "
-                     f"(mode {culprit.index} of (M, K), not in the reduced model)")
+                     f"(mode {culprit.index} of (M, K)"
+                     + (", not in the reduced model)" if modal else ")"))
     d = cfg.discretise
     todo = []
     if sampled and d is not None:

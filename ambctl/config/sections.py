@@ -8,8 +8,8 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fi
                       PrivateAttr,
                       ValidationInfo, WithJsonSchema, field_validator, model_validator)
 
-from .fields import (ControllerType, Count, InputWeightSpec, Matrix, Names, Number, Seconds,
-                     Vector, WeightSpec, Whole,
+from .fields import (AutoBool, ControllerType, Count, InputWeightSpec, Matrix, Names, Number,
+                     PadeOrder, Seconds, Vector, WeightSpec, Whole,
                      angle_deg, choice, negative, non_negative, positive, positive_or_list)
 
 class _Section(BaseModel):
@@ -272,6 +272,15 @@ class DiscretiseSection(_Section):
         None, description="tustin only: frequency [Hz] below rate_hz/2 where the discrete "
                           "response equals the continuous one")
     delay_samples: Whole = Field(1, description="computation delay [samples]")
+    design_for_delay: AutoBool = Field(
+        "auto", description="hinf, h2hinf: design for the DSP's lag, a Padé approximation "
+                            "of (delay_samples + 1/2)/rate_hz [s] at the plant inputs: "
+                            "true, false, or auto (on for requirement weights "
+                            "weights.bandwidth_hz ..., off for explicit W1, W2, W3)")
+    delay_pade_order: PadeOrder = Field(
+        1, description="order of that Padé approximation on each input (1 to 4; 1 is "
+                       "within 1° of the delay's phase up to 0.6/delay [rad/s], 2 up to "
+                       "1.72/delay)")
 
     @field_validator("prewarp_hz")
     @classmethod

@@ -330,8 +330,127 @@ def _station(states: RotorStates, q: np.ndarray, pairs) -> tuple[float | None, s
     return at, (", ".join(named) or None)
 
 
+#: a loop is split into its forward and backward halves (``isotropic_eig``) when its
+#: matrix commutes with the quarter turn J to within this, relative to ‖A‖_F
+ISOTROPY_TOL = 1e-11
+
+
+def isotropic_eig(A: np.ndarray, states: RotorStates | None, *,
+                  offset: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The eigenvalues and eigenvectors of an isotropic loop from a problem of half its
+    size, or None when the loop is not isotropic.
+
+    A rotor whose every node has x and y DOFs, closed by a controller that treats x and y
+    alike, commutes with the quarter turn J about the shaft (J x = y, J y = -x for each
+    node's translations and tilts, q and q'; J_k on the other states, solved from
+    A_pk A_kk^i J_k = J_p A_pk A_kk^i, i < n_k). Then the +j eigenspace V of J (in the
+    plant part, x - j y) is invariant: with U an orthonormal basis of V, the n/2 complex
+    matrix C = U^H A U holds half the spectrum, and the conjugates the other half (complex
+    coordinates x + j y of an isotropic rotor: e.g. Genta, *Dynamics of Rotating Systems*,
+    2005, ch. 4). Eigenvectors are v = U w and their conjugates; a real eigenvalue
+    (|Im λ| <= 16 eps max|λ|) is made exactly real, as LAPACK's real ``geev`` returns it.
+
+    Parameters
+    ----------
+    A : (N, N) ndarray
+        The loop matrix, continuous [1/s] or per sample.
+    states : RotorStates or None
+        The rotor's DOFs in the plant part (None or planar: not split).
+    offset : int
+        Index of the plant state x = [q; q'] in the loop's state.
+
+    Returns
+    -------
+    tuple of (N,) ndarray and (N, N) ndarray, or None
+        (λ, V) as ``numpy.linalg.eig`` returns them (in another order), or None when A
+        does not commute with J to ``ISOTROPY_TOL`` ‖A‖_F (or J_k is not a quarter turn).
+    """
+    if states is None or states.planar:
+        return None
+    A = np.asarray(A, dtype=float)
+    N, nd = A.shape[0], states.n_dofs
+    ix, iy = states.pairs
+    # every plant DOF must be in a pair: x with y (translations) and tx with ty (tilts)
+    dof = np.asarray(states.dofs)
+    tx = np.array([i for i, d in enumerate(dof) if d.endswith(".tx")], int)
+    ty_of = {d.split(".")[0]: i for i, d in enumerate(dof) if d.endswith(".ty")}
+    try:
+        ity = np.array([ty_of[dof[i].split(".")[0]] for i in tx], int)
+    except KeyError:
+        return None
+    a_q, b_q = np.concatenate([ix, tx]), np.concatenate([iy, ity])
+    if 2 * a_q.size != nd:
+        return None
+    a = offset + np.concatenate([a_q, nd + a_q])
+    b = offset + np.concatenate([b_q, nd + b_q])
+    k = np.r_[0:offset, offset + 2 * nd:N]
+    nk = k.size
+    if nk % 2:
+        return None
+    norm = float(np.linalg.norm(A))
+    if not (np.isfinite(norm) and norm > 0):
+        return None
+    Jk = np.zeros((0, 0))
+    if nk:
+        # J_k from the extra states' action on the plant: A_pk A_kk^i J_k = J_p A_pk
+        # A_kk^i (A_kk commutes with J_k), i < n_k, each block scaled to norm 1
+        ar, br = a - offset, b - offset
+        X, Akk = A[offset:offset + 2 * nd][:, k], A[np.ix_(k, k)]
+        lhs, rhs = [], []
+        for _ in range(nk):
+            s = float(np.linalg.norm(X))
+            if not (np.isfinite(s) and s > 0):
+                break
+            X = X / s
+            JX = np.empty_like(X)
+            JX[ar], JX[br] = -X[br], X[ar]
+            lhs.append(X)
+            rhs.append(JX)
+            X = X @ Akk
+        if not lhs:
+            return None
+        Jk, _, rank, _ = np.linalg.lstsq(np.vstack(lhs), np.vstack(rhs), rcond=None)
+        size = max(1.0, float(np.linalg.norm(Jk)) ** 2)
+        if rank < nk or not np.linalg.norm(Jk @ Jk + np.eye(nk)) <= 1e-9 * size:
+            return None
+    # the commutator A J - J A, relative to ‖A‖
+    AJ = np.empty_like(A)
+    AJ[:, a], AJ[:, b] = A[:, b], -A[:, a]
+    JA = np.empty_like(A)
+    JA[a], JA[b] = -A[b], A[a]
+    if nk:
+        AJ[:, k] = A[:, k] @ Jk
+        JA[k] = Jk @ A[k]
+    if not np.linalg.norm(AJ - JA) <= ISOTROPY_TOL * norm:
+        return None
+    # an orthonormal basis of the +j eigenspace of J: (e_a - j e_b)/√2 on the plant,
+    # the range of (I - j J_k) on the extra states
+    half = (2 * a.size + nk) // 2
+    h = 1.0 / math.sqrt(2.0)
+    if nk:
+        Uk = np.linalg.svd(np.eye(nk) - 1j * Jk)[0][:, :nk // 2]
+    AU = np.empty((N, half), complex)
+    AU[:, :a.size] = (A[:, a] - 1j * A[:, b]) * h
+    if nk:
+        AU[:, a.size:] = A[:, k] @ Uk
+    C = np.empty((half, half), complex)
+    C[:a.size] = (AU[a] + 1j * AU[b]) * h
+    if nk:
+        C[a.size:] = Uk.conj().T @ AU[k]
+    lam, W = np.linalg.eig(C)
+    V = np.zeros((N, half), complex)
+    V[a] = W[:a.size] * h
+    V[b] = -1j * W[:a.size] * h
+    if nk:
+        V[k] = Uk @ W[a.size:]
+    scale = float(np.abs(lam).max()) if lam.size else 0.0
+    real = np.abs(lam.imag) <= 16 * np.finfo(float).eps * scale
+    lam[real] = lam[real].real
+    return np.concatenate([lam, lam.conj()]), np.hstack([V, V.conj()])
+
+
 def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
-             dt: float | None = None) -> LoopSpectrum:
+             dt: float | None = None, isotropic: bool = False) -> LoopSpectrum:
     """The poles of a closed loop with the plant parts of their eigenvectors.
 
     Parameters
@@ -345,6 +464,11 @@ def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
         order for ``loop.close``, 0 for ``discretise.sampled_loop``).
     dt : float, optional
         Sample time T [s] of a sampled loop; None for a continuous one.
+    isotropic : bool
+        Try the half-size problem of an isotropic loop first (``isotropic_eig``; the
+        full ``numpy.linalg.eig`` when the loop is not isotropic). The poles are the
+        same to rounding; the eigenvectors of a repeated pole are another basis of its
+        eigenspace.
 
     Returns
     -------
@@ -355,7 +479,9 @@ def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
     from .model.modes import _REPEATED, _is_real_root
 
     A = np.asarray(A, dtype=float)
-    lam, V = np.linalg.eig(A) if states is not None else (np.linalg.eigvals(A), None)
+    split = isotropic_eig(A, states, offset=offset) if isotropic else None
+    lam, V = split if split is not None else (
+        np.linalg.eig(A) if states is not None else (np.linalg.eigvals(A), None))
     stable = (is_stable(lam) if dt is None
               else bool(lam.size == 0 or np.abs(lam).max() < 1.0))
     keep = lam.imag >= 0

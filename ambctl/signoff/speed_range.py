@@ -337,7 +337,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
             if spec.discrete is None:
                 Acl = standstill[kind].copy()
                 Acl[extra[kind]:, extra[kind]:] += W * AG
-                poles = spectrum(Acl, states, offset=extra[kind])
+                poles = spectrum(Acl, states, offset=extra[kind], isotropic=True)
             else:
                 dt = spec.discrete.dt
                 if dt not in zoh:
@@ -348,7 +348,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
                 P = DiscreteStateSpace(zoh[dt].A, zoh[dt].B, M,
                                        np.zeros((M.shape[0], plant0.B.shape[1])), dt)
                 poles = spectrum(loop_matrix(P, delayed[kind], measurement_sign=1.0),
-                                 states, offset=0, dt=dt)
+                                 states, offset=0, dt=dt, isotropic=True)
             raw[kind].append(_point(poles, states, float(rpm), reported[kind] + SPARE_MODES))
     return {spec.kind: _result(spec, speeds, raw[spec.kind], states, reported[spec.kind],
                                n + extra[spec.kind], gyroscopic) for spec in loops}

@@ -335,66 +335,158 @@ def _station(states: RotorStates, q: np.ndarray, pairs) -> tuple[float | None, s
 ISOTROPY_TOL = 1e-11
 
 
-def isotropic_eig(A: np.ndarray, states: RotorStates | None, *,
-                  offset: int) -> tuple[np.ndarray, np.ndarray] | None:
-    """The eigenvalues and eigenvectors of an isotropic loop from a problem of half its
-    size, or None when the loop is not isotropic.
+@dataclass(frozen=True)
+class QuarterTurn:
+    """The quarter turn J about the shaft on a loop's state, and the +j eigenspace of J.
 
-    A rotor whose every node has x and y DOFs, closed by a controller that treats x and y
-    alike, commutes with the quarter turn J about the shaft (J x = y, J y = -x for each
-    node's translations and tilts, q and q'; J_k on the other states, solved from
-    A_pk A_kk^i J_k = J_p A_pk A_kk^i, i < n_k). Then the +j eigenspace V of J (in the
-    plant part, x - j y) is invariant: with U an orthonormal basis of V, the n/2 complex
-    matrix C = U^H A U holds half the spectrum, and the conjugates the other half (complex
-    coordinates x + j y of an isotropic rotor: e.g. Genta, *Dynamics of Rotating Systems*,
-    2005, ch. 4). Eigenvectors are v = U w and their conjugates; a real eigenvalue
-    (|Im λ| <= 16 eps max|λ|) is made exactly real, as LAPACK's real ``geev`` returns it.
+    On the plant part x = [q; q'] J maps each node's x to y and y to -x (tx to ty, ty to
+    -tx); on the other states (controller, delay) it is J_k. A loop matrix that commutes
+    with J (an isotropic rotor and controller) leaves V = {v: J v = j v} invariant: with
+    the orthonormal basis U of V (plant part (e_a - j e_b)/√2), C = U^H A U holds half the
+    spectrum and its conjugate the other half (complex coordinates x + j y of an
+    isotropic rotor, forward and backward whirl apart: e.g. G. Genta, *Dynamics of
+    Rotating Systems*, Springer 2005, ch. 4).
+
+    Parameters
+    ----------
+    a, b : (h,) ndarray of int
+        The loop states paired by J (J e_a = e_b, J e_b = -e_a): x with y, tx with ty.
+    k : (nk,) ndarray of int
+        The other states.
+    Jk : (nk, nk) ndarray
+        J on them (J_k² = -I).
+    Uk : (nk, nk/2) ndarray of complex
+        An orthonormal basis of their +j eigenspace.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    k: np.ndarray
+    Jk: np.ndarray
+    Uk: np.ndarray
+
+    def __post_init__(self):
+        _freeze(self)
+
+    @property
+    def half(self) -> int:
+        """The half problem's size."""
+        return self.a.size + self.Uk.shape[1]
+
+    def _index(self, idx: np.ndarray):
+        """A slice for an evenly spaced index array (a view, no copy), else the array."""
+        if idx.size > 1:
+            step = int(idx[1] - idx[0])
+            if step > 0 and np.array_equal(idx, idx[0] + step * np.arange(idx.size)):
+                return slice(int(idx[0]), int(idx[-1]) + 1, step)
+        return idx
+
+    def _blocks(self, A: np.ndarray):
+        """The blocks A_rc of A (..., N, N), r, c in (a, b, k)."""
+        ids = {"a": self._index(self.a), "b": self._index(self.b), "k": self.k}
+        return lambda r, c: A[..., ids[r], :][..., :, ids[c]]
+
+    def commutator(self, A: np.ndarray) -> np.ndarray:
+        """‖A J - J A‖_F / ‖A‖_F of A (..., N, N), per matrix."""
+        A = np.asarray(A)
+        blk = self._blocks(A)
+
+        def sq(X):
+            return np.sum(X * X if np.isrealobj(X) else np.abs(X) ** 2, axis=(-2, -1))
+        # on the plant: (AJ - JA)_aa = A_ab + A_ba = -(AJ - JA)_bb, _ab = A_bb - A_aa = _ba
+        out = 2 * sq(blk("a", "b") + blk("b", "a")) + 2 * sq(blk("b", "b") - blk("a", "a"))
+        if self.k.size:
+            Jk = self.Jk
+            out = out + sq(blk("a", "k") @ Jk + blk("b", "k")) \
+                + sq(blk("b", "k") @ Jk - blk("a", "k")) \
+                + sq(blk("k", "b") - Jk @ blk("k", "a")) \
+                + sq(-blk("k", "a") - Jk @ blk("k", "b")) \
+                + sq(blk("k", "k") @ Jk - Jk @ blk("k", "k"))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.sqrt(out) / np.sqrt(sq(A))
+
+    def compress(self, A: np.ndarray) -> np.ndarray:
+        """C = U^H A U (..., N/2, N/2), complex: A on the +j eigenspace."""
+        A = np.asarray(A)
+        blk, ha, Uk = self._blocks(A), self.a.size, self.Uk
+        C = np.empty(A.shape[:-2] + (self.half, self.half), complex)
+        C[..., :ha, :ha] = 0.5 * (blk("a", "a") + blk("b", "b")) \
+            + 0.5j * (blk("b", "a") - blk("a", "b"))
+        if self.k.size:
+            h = 1.0 / math.sqrt(2.0)
+            C[..., :ha, ha:] = h * (blk("a", "k") + 1j * blk("b", "k")) @ Uk
+            C[..., ha:, :ha] = Uk.conj().T @ (h * (blk("k", "a") - 1j * blk("k", "b")))
+            C[..., ha:, ha:] = Uk.conj().T @ blk("k", "k") @ Uk
+        return C
+
+    def restrict(self, g: np.ndarray) -> np.ndarray:
+        """U^H g of vectors g (..., N): the +j component's coordinates (J-projection
+        (I - jJ)/2 first, so that the -j component drops out when J is not orthogonal)."""
+        a, b, k, h = self.a, self.b, self.k, 1.0 / math.sqrt(2.0)
+        out = np.empty(g.shape[:-1] + (self.half,), complex)
+        Jg = np.empty_like(g, dtype=complex)
+        Jg[..., a], Jg[..., b] = -g[..., b], g[..., a]
+        if k.size:
+            Jg[..., k] = g[..., k] @ self.Jk.T
+        gp = (g - 1j * Jg) / 2
+        out[..., :a.size] = (gp[..., a] + 1j * gp[..., b]) * h
+        if k.size:
+            out[..., a.size:] = gp[..., k] @ self.Uk.conj()
+        return out
+
+    def expand(self, W: np.ndarray) -> np.ndarray:
+        """U W: vectors of the +j eigenspace (N, ...) from their coordinates (N/2, ...)."""
+        a, b, k, h = self.a, self.b, self.k, 1.0 / math.sqrt(2.0)
+        V = np.empty((a.size + b.size + k.size,) + W.shape[1:], complex)
+        V[a] = W[:a.size] * h
+        V[b] = -1j * W[:a.size] * h
+        if k.size:
+            V[k] = np.tensordot(self.Uk, W[a.size:], axes=1)
+        return V
+
+
+def quarter_turn(A: np.ndarray, dofs, *, offset: int) -> QuarterTurn | None:
+    """The quarter turn J with which a loop matrix commutes, or None.
 
     Parameters
     ----------
     A : (N, N) ndarray
-        The loop matrix, continuous [1/s] or per sample.
-    states : RotorStates or None
-        The rotor's DOFs in the plant part (None or planar: not split).
+        The loop matrix, plant state x = [q; q'] from ``offset`` on.
+    dofs : sequence of str
+        The names of q (``n<node>.<x|y|tx|ty>``).
     offset : int
-        Index of the plant state x = [q; q'] in the loop's state.
+        Index of x in the loop's state.
 
     Returns
     -------
-    tuple of (N,) ndarray and (N, N) ndarray, or None
-        (λ, V) as ``numpy.linalg.eig`` returns them (in another order), or None when A
-        does not commute with J to ``ISOTROPY_TOL`` ‖A‖_F (or J_k is not a quarter turn).
+    QuarterTurn or None
+        None when a DOF has no partner, the other states have no J_k (solved in the
+        least-squares sense from A_pk A_kk^i J_k = J_p A_pk A_kk^i, i < n_k, which J_k
+        must satisfy), or ‖A J - J A‖_F > ``ISOTROPY_TOL`` ‖A‖_F.
     """
-    if states is None or states.planar:
-        return None
     A = np.asarray(A, dtype=float)
-    N, nd = A.shape[0], states.n_dofs
-    ix, iy = states.pairs
-    # every plant DOF must be in a pair: x with y (translations) and tx with ty (tilts)
-    dof = np.asarray(states.dofs)
-    tx = np.array([i for i, d in enumerate(dof) if d.endswith(".tx")], int)
-    ty_of = {d.split(".")[0]: i for i, d in enumerate(dof) if d.endswith(".ty")}
-    try:
-        ity = np.array([ty_of[dof[i].split(".")[0]] for i in tx], int)
-    except KeyError:
+    N, nd = A.shape[0], len(dofs)
+    index = {d: i for i, d in enumerate(dofs)}
+    a_q, b_q = [], []
+    for d, i in index.items():
+        node, _, what = d.partition(".")
+        if what in ("x", "tx"):
+            j = index.get(f"{node}.{'y' if what == 'x' else 'ty'}")
+            if j is None:
+                return None
+            a_q.append(i)
+            b_q.append(j)
+    if 2 * len(a_q) != nd or N < offset + 2 * nd:
         return None
-    a_q, b_q = np.concatenate([ix, tx]), np.concatenate([iy, ity])
-    if 2 * a_q.size != nd:
-        return None
-    a = offset + np.concatenate([a_q, nd + a_q])
-    b = offset + np.concatenate([b_q, nd + b_q])
-    k = np.r_[0:offset, offset + 2 * nd:N]
+    a_q, b_q = np.array(a_q, int), np.array(b_q, int)
+    ar, br = np.concatenate([a_q, nd + a_q]), np.concatenate([b_q, nd + b_q])
+    k = np.r_[0:offset, offset + 2 * nd:N].astype(int)
     nk = k.size
-    if nk % 2:
-        return None
     norm = float(np.linalg.norm(A))
-    if not (np.isfinite(norm) and norm > 0):
+    if nk % 2 or not (np.isfinite(norm) and norm > 0):
         return None
-    Jk = np.zeros((0, 0))
+    Jk, Uk = np.zeros((0, 0)), np.zeros((0, 0), complex)
     if nk:
-        # J_k from the extra states' action on the plant: A_pk A_kk^i J_k = J_p A_pk
-        # A_kk^i (A_kk commutes with J_k), i < n_k, each block scaled to norm 1
-        ar, br = a - offset, b - offset
         X, Akk = A[offset:offset + 2 * nd][:, k], A[np.ix_(k, k)]
         lhs, rhs = [], []
         for _ in range(nk):
@@ -413,36 +505,40 @@ def isotropic_eig(A: np.ndarray, states: RotorStates | None, *,
         size = max(1.0, float(np.linalg.norm(Jk)) ** 2)
         if rank < nk or not np.linalg.norm(Jk @ Jk + np.eye(nk)) <= 1e-9 * size:
             return None
-    # the commutator A J - J A, relative to ‖A‖
-    AJ = np.empty_like(A)
-    AJ[:, a], AJ[:, b] = A[:, b], -A[:, a]
-    JA = np.empty_like(A)
-    JA[a], JA[b] = -A[b], A[a]
-    if nk:
-        AJ[:, k] = A[:, k] @ Jk
-        JA[k] = Jk @ A[k]
-    if not np.linalg.norm(AJ - JA) <= ISOTROPY_TOL * norm:
-        return None
-    # an orthonormal basis of the +j eigenspace of J: (e_a - j e_b)/√2 on the plant,
-    # the range of (I - j J_k) on the extra states
-    half = (2 * a.size + nk) // 2
-    h = 1.0 / math.sqrt(2.0)
-    if nk:
         Uk = np.linalg.svd(np.eye(nk) - 1j * Jk)[0][:, :nk // 2]
-    AU = np.empty((N, half), complex)
-    AU[:, :a.size] = (A[:, a] - 1j * A[:, b]) * h
-    if nk:
-        AU[:, a.size:] = A[:, k] @ Uk
-    C = np.empty((half, half), complex)
-    C[:a.size] = (AU[a] + 1j * AU[b]) * h
-    if nk:
-        C[a.size:] = Uk.conj().T @ AU[k]
-    lam, W = np.linalg.eig(C)
-    V = np.zeros((N, half), complex)
-    V[a] = W[:a.size] * h
-    V[b] = -1j * W[:a.size] * h
-    if nk:
-        V[k] = Uk @ W[a.size:]
+    turn = QuarterTurn(a=offset + ar, b=offset + br, k=k, Jk=Jk, Uk=Uk)
+    return turn if turn.commutator(A) <= ISOTROPY_TOL else None
+
+
+def isotropic_eig(A: np.ndarray, states: RotorStates | None, *,
+                  offset: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The eigenvalues and eigenvectors of an isotropic loop from the problem of half its
+    size (``QuarterTurn``), or None when the loop is not isotropic.
+
+    Parameters
+    ----------
+    A : (N, N) ndarray
+        The loop matrix, continuous [1/s] or per sample.
+    states : RotorStates or None
+        The rotor's DOFs in the plant part (None or planar: not split).
+    offset : int
+        Index of the plant state x = [q; q'] in the loop's state.
+
+    Returns
+    -------
+    tuple of (N,) ndarray and (N, N) ndarray, or None
+        (λ, V) as ``numpy.linalg.eig`` returns them, in another order: the half
+        problem's eigenpairs (λ, U w), then their conjugates; an eigenvalue with
+        |Im λ| <= 16 eps max|λ| is made exactly real, as the real ``geev`` returns it.
+        None when A does not commute with J (``quarter_turn``).
+    """
+    if states is None or states.planar:
+        return None
+    turn = quarter_turn(A, states.dofs, offset=offset)
+    if turn is None:
+        return None
+    lam, W = np.linalg.eig(turn.compress(np.asarray(A, dtype=float)))
+    V = turn.expand(W)
     scale = float(np.abs(lam).max()) if lam.size else 0.0
     real = np.abs(lam.imag) <= 16 * np.finfo(float).eps * scale
     lam[real] = lam[real].real

@@ -602,6 +602,7 @@ def sampled_responses(model, designs: dict, *, forcing, speeds, dt: float,
     """
     import scipy.sparse.linalg as spla
 
+    from ..loop_modes import ISOTROPY_TOL, quarter_turn
     from .speed_expm import expm_along
 
     nd = model.n_dofs
@@ -665,8 +666,12 @@ def sampled_responses(model, designs: dict, *, forcing, speeds, dt: float,
                 probe = np.block([[Phi_b[-1] + Gu @ (Kd.D @ Cm), Gu @ Kd.C],
                                   [Kd.B @ Cm, Kd.A]])
                 dc = _scale(probe)
-                scales[kind] = (Cm, dc)
-            Cm, dc = scales[kind]
+                # an isotropic loop: the solve on the forward and backward halves
+                # (``loop_modes.QuarterTurn``), checked at every speed below
+                turn = quarter_turn(probe * (dc[None, :] / dc[:, None]), model.dofs,
+                                    offset=0)
+                scales[kind] = (Cm, dc, turn)
+            Cm, dc, turn = scales[kind]
             dcx, dck = dc[:n], dc[n:]
             Gu = Gam_b / dw[None, None, :m]        # Γ in x_b per physical input
             Acl = np.empty((w.size, n + nk, n + nk))
@@ -674,14 +679,30 @@ def sampled_responses(model, designs: dict, *, forcing, speeds, dt: float,
             Acl[:, :n, n:] = Gu @ Kd.C
             Acl[:, n:, :n] = Kd.B @ Cm
             Acl[:, n:, n:] = Kd.A
+            As = Acl * (dc[None, None, :] / dc[None, :, None])
+            split = turn is not None and bool(np.all(turn.commutator(As) <= ISOTROPY_TOL))
             for i in wanted & set(range(b.start, b.stop)):
-                out[kind][2][i] = np.linalg.eigvals(Acl[i - b.start])
-            Z = -Acl * (dc[None, None, :] / dc[None, :, None])
-            Z = Z.astype(complex)
-            Z[:, np.arange(n + nk), np.arange(n + nk)] += z[:, None]
+                if split:                          # the half problem and its conjugate
+                    lam = np.linalg.eigvals(turn.compress(As[i - b.start]))
+                    out[kind][2][i] = np.concatenate([lam, lam.conj()])
+                else:
+                    out[kind][2][i] = np.linalg.eigvals(Acl[i - b.start])
             rhs = np.zeros((w.size, n + nk), dtype=complex)
             rhs[:, :n] = g_b / dcx[None, :]
-            xi = np.linalg.solve(Z, rhs[..., None])[..., 0] * dc[None, :]
+            if split:
+                # (zI - A) x = g on V (C = U^H A U) and on its conjugate (conj C)
+                C = turn.compress(As)
+                h = turn.half
+                Z = np.concatenate([-C, -C.conj()])
+                Z[:, np.arange(h), np.arange(h)] += np.concatenate([z, z])[:, None]
+                g2 = np.concatenate([turn.restrict(rhs), turn.restrict(rhs.conj()).conj()])
+                y = np.linalg.solve(Z, g2[..., None])[..., 0]
+                xi = (turn.expand(y[:w.size].T)
+                      + turn.expand(y[w.size:].T.conj()).conj()).T * dc[None, :]
+            else:
+                Z = -As.astype(complex)
+                Z[:, np.arange(n + nk), np.arange(n + nk)] += z[:, None]
+                xi = np.linalg.solve(Z, rhs[..., None])[..., 0] * dc[None, :]
             xb, xk = xi[:, :n].T, xi[:, n:].T      # x in the exponential's units
             X, U, _ = out[kind]
             X[:, b] = xb * dx[:, None]

@@ -419,6 +419,33 @@ class QuarterTurn:
             C[..., ha:, ha:] = Uk.conj().T @ blk("k", "k") @ Uk
         return C
 
+    def expm(self, M: np.ndarray) -> np.ndarray:
+        """exp(M) of real matrices M (..., N, N) that commute with J, from the complex
+        exponentials of their halves: exp(M) = 2 Re(U exp(C) R), R = U^H (I - jJ)/2 the
+        coordinates on V along the -j eigenspace (exp(M) commutes with J, and
+        exp(M) = U e^C R + its conjugate on V and its conjugate space)."""
+        import scipy.linalg as sla
+
+        M = np.asarray(M, dtype=float)
+        E = sla.expm(self.compress(M))          # (..., h, h) complex
+        a, b, k, Uk, Jk = self._index(self.a), self._index(self.b), self.k, self.Uk, self.Jk
+        ha, h = self.a.size, 1.0 / math.sqrt(2.0)
+        # rows: Y = U E (plant rows a: E/√2, b: -j E/√2; extra rows Uk E)
+        # columns: Y R (plant columns a: Y/√2, b: j Y/√2; extra columns Y Uk^H (I-jJk)/2)
+        N = M.shape[-1]
+        out = np.empty(M.shape[:-2] + (N, N))
+        top, low = E[..., :ha, :], E[..., ha:, :]
+        Rk = Uk.conj().T @ (np.eye(k.size) - 1j * Jk) / 2 if k.size else None
+        for rows, Y in ((a, top * h), (b, -1j * h * top)) + (
+                ((k, Uk @ low),) if k.size else ()):
+            blockrow = out[..., rows, :]
+            blockrow[..., :, a] = 2 * (Y[..., :, :ha] * h).real
+            blockrow[..., :, b] = 2 * (1j * h * Y[..., :, :ha]).real
+            if k.size:
+                blockrow[..., :, k] = 2 * (Y[..., :, ha:] @ Rk).real
+            out[..., rows, :] = blockrow
+        return out
+
     def restrict(self, g: np.ndarray) -> np.ndarray:
         """U^H g of vectors g (..., N): the +j component's coordinates (J-projection
         (I - jJ)/2 first, so that the -j component drops out when J is not orthogonal)."""
@@ -535,8 +562,11 @@ def isotropic_eig(A: np.ndarray, states: RotorStates | None, *,
     if states is None or states.planar:
         return None
     turn = quarter_turn(A, states.dofs, offset=offset)
-    if turn is None:
-        return None
+    return None if turn is None else _split_eig(A, turn)
+
+
+def _split_eig(A: np.ndarray, turn: QuarterTurn) -> tuple[np.ndarray, np.ndarray]:
+    """``isotropic_eig`` on a quarter turn with which A commutes."""
     lam, W = np.linalg.eig(turn.compress(np.asarray(A, dtype=float)))
     V = turn.expand(W)
     scale = float(np.abs(lam).max()) if lam.size else 0.0
@@ -546,7 +576,8 @@ def isotropic_eig(A: np.ndarray, states: RotorStates | None, *,
 
 
 def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
-             dt: float | None = None, isotropic: bool = False) -> LoopSpectrum:
+             dt: float | None = None, isotropic: bool = False,
+             turn: QuarterTurn | None = None) -> LoopSpectrum:
     """The poles of a closed loop with the plant parts of their eigenvectors.
 
     Parameters
@@ -565,6 +596,10 @@ def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
         full ``numpy.linalg.eig`` when the loop is not isotropic). The poles are the
         same to rounding; the eigenvectors of a repeated pole are another basis of its
         eigenspace.
+    turn : QuarterTurn, optional
+        With ``isotropic``: the quarter turn of an earlier loop of the same design (at
+        another speed), tried first (its commutator checked on A; ``quarter_turn``
+        solved anew when it does not hold).
 
     Returns
     -------
@@ -575,7 +610,11 @@ def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
     from .model.modes import _REPEATED, _is_real_root
 
     A = np.asarray(A, dtype=float)
-    split = isotropic_eig(A, states, offset=offset) if isotropic else None
+    split = None
+    if isotropic and states is not None and not states.planar:
+        if turn is None or not turn.commutator(A) <= ISOTROPY_TOL:
+            turn = quarter_turn(A, states.dofs, offset=offset)
+        split = None if turn is None else _split_eig(A, turn)
     lam, V = split if split is not None else (
         np.linalg.eig(A) if states is not None else (np.linalg.eigvals(A), None))
     stable = (is_stable(lam) if dt is None

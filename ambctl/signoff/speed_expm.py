@@ -47,11 +47,39 @@ MAX_POINTS = 65
 MIN_SPEEDS = 12
 
 
-def _expm(stack: np.ndarray, batch: int) -> np.ndarray:
+def _expm(stack: np.ndarray, batch: int, turn=None) -> np.ndarray:
     import scipy.linalg as sla
 
-    return np.concatenate([sla.expm(stack[k:k + batch])
+    fn = sla.expm if turn is None else turn.expm
+    return np.concatenate([fn(stack[k:k + batch])
                            for k in range(0, stack.shape[0], batch)])
+
+
+def isotropic_turn(M0: np.ndarray, M1: np.ndarray, dofs, top: float):
+    """The quarter turn (``loop_modes.QuarterTurn``) with which both M0 and M1 commute,
+    plant state [q; q'] first, or None: then ``expm_along(..., turn=...)`` computes each
+    exponential from its half (a complex one of half the size).
+
+    Parameters
+    ----------
+    M0, M1 : (k, k) ndarray
+        As for ``expm_along``.
+    dofs : sequence of str
+        The names of q.
+    top : float
+        The highest speed [rad/s] (J_k is solved on M0 + top M1).
+
+    Returns
+    -------
+    QuarterTurn or None
+    """
+    from ..loop_modes import ISOTROPY_TOL, quarter_turn
+
+    turn = quarter_turn(M0 + top * M1, dofs, offset=0)
+    if turn is None:
+        return None
+    ok = all(turn.commutator(M) <= ISOTROPY_TOL for M in (M0, M1) if np.any(M))
+    return turn if ok else None
 
 
 def _coefficients(values: np.ndarray) -> np.ndarray:
@@ -66,7 +94,7 @@ def _coefficients(values: np.ndarray) -> np.ndarray:
     return c
 
 
-def expm_along(M0: np.ndarray, M1: np.ndarray, speeds, *, batch: int = 8):
+def expm_along(M0: np.ndarray, M1: np.ndarray, speeds, *, batch: int = 8, turn=None):
     """exp(M0 + Ω M1) at each speed, interpolated in Ω where that is accurate.
 
     Parameters
@@ -78,6 +106,9 @@ def expm_along(M0: np.ndarray, M1: np.ndarray, speeds, *, batch: int = 8):
         Ω [rad/s], any order.
     batch : int
         Exponentials computed together (a stack) at most.
+    turn : QuarterTurn, optional
+        A quarter turn with which M0 and M1 commute (``isotropic_turn``): each
+        exponential from its half (``QuarterTurn.expm``), the same to rounding.
 
     Returns
     -------
@@ -93,7 +124,8 @@ def expm_along(M0: np.ndarray, M1: np.ndarray, speeds, *, batch: int = 8):
     centre, half = (hi + lo) / 2, (hi - lo) / 2
 
     def direct(w):
-        return _expm(M0[None] + np.asarray(w, float)[:, None, None] * M1[None], batch)
+        return _expm(M0[None] + np.asarray(w, float)[:, None, None] * M1[None], batch,
+                     turn)
 
     def plain(idx):
         return direct(W[idx].reshape(-1))

@@ -242,14 +242,14 @@ def _plant_terms(model):
     return plant0, AG, gyroscopic
 
 
-def _zoh_along(plant0, AG, dt: float, W: np.ndarray):
+def _zoh_along(plant0, AG, dt: float, W: np.ndarray, dofs=None):
     """The ZOH plants at the speeds W [rad/s]: ``at(j)``, a DiscreteStateSpace (Φ, Γ, no
     outputs) at W[j], as ``zoh_plant`` of A(0) + W[j] A_G, on one balancing (the top
     speed's, which depends on the magnitudes alone) and ``speed_expm.expm_along``."""
     import scipy.linalg as sla
 
     from ..discretise.realise import DiscreteStateSpace
-    from .speed_expm import expm_along
+    from .speed_expm import expm_along, isotropic_turn
 
     n, m = plant0.B.shape
     M0, M1 = np.zeros((n + m, n + m)), np.zeros((n + m, n + m))
@@ -257,7 +257,10 @@ def _zoh_along(plant0, AG, dt: float, W: np.ndarray):
     M1[:n, :n] = AG * dt
     _, (d, _) = sla.matrix_balance(M0 + W.max() * M1, permute=False, separate=True)
     ratio = d[None, :] / d[:, None]
-    exp_at = expm_along(M0 * ratio, M1 * ratio, W)
+    M0, M1 = M0 * ratio, M1 * ratio
+    # an isotropic rotor: each exponential from its half (inputs paired as the DOFs)
+    turn = isotropic_turn(M0, M1, dofs, float(W.max())) if dofs is not None else None
+    exp_at = expm_along(M0, M1, W, turn=turn)
 
     def at(j: int):
         E = exp_at(np.array([j]))[0] / ratio
@@ -296,7 +299,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
     from ..discretise import loop_matrix, zoh_plant
     from ..discretise.realise import DiscreteStateSpace
     from ..loop import close, measurement
-    from ..loop_modes import rotor_states, spectrum
+    from ..loop_modes import quarter_turn, rotor_states, spectrum
     from ..model.rotor import RPM
 
     speeds = np.array(sorted(set(float(s) for s in speeds_rpm)))
@@ -321,9 +324,21 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
     raw: dict[str, list] = {spec.kind: [] for spec in loops}
     # a sampled loop's ZOH plant at every speed: exp([[A(Ω), B], [0, 0]] T), interpolated
     # along the speed where that is exact to rounding (``speed_expm``), by sample time
-    along = {dt: _zoh_along(plant0, AG, dt, speeds * RPM) for dt in
+    along = {dt: _zoh_along(plant0, AG, dt, speeds * RPM,
+                            dofs=None if states is None else states.dofs) for dt in
              {spec.discrete.dt for spec in loops if spec.discrete is not None}} \
         if gyroscopic else {}
+    # an isotropic loop's poles from its half (``loop_modes.QuarterTurn``): the quarter
+    # turn of each design found once (its controller's J_k is the same at every speed)
+    # and checked on the loop at each
+    turns: dict = {}
+
+    def iso(kind, Acl, offset) -> dict:
+        if kind not in turns:
+            turns[kind] = (quarter_turn(Acl, states.dofs, offset=offset)
+                           if states is not None and not states.planar else None)
+        return {"isotropic": turns[kind] is not None, "turn": turns[kind]}
+
     for j, rpm in enumerate(speeds):
         if not gyroscopic and raw and next(iter(raw.values())):
             for kind in raw:                       # the same loop at every speed
@@ -337,7 +352,8 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
             if spec.discrete is None:
                 Acl = standstill[kind].copy()
                 Acl[extra[kind]:, extra[kind]:] += W * AG
-                poles = spectrum(Acl, states, offset=extra[kind], isotropic=True)
+                poles = spectrum(Acl, states, offset=extra[kind], **iso(kind, Acl,
+                                                                           extra[kind]))
             else:
                 dt = spec.discrete.dt
                 if dt not in zoh:
@@ -347,8 +363,8 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
                 M = measured[kind]
                 P = DiscreteStateSpace(zoh[dt].A, zoh[dt].B, M,
                                        np.zeros((M.shape[0], plant0.B.shape[1])), dt)
-                poles = spectrum(loop_matrix(P, delayed[kind], measurement_sign=1.0),
-                                 states, offset=0, dt=dt, isotropic=True)
+                Acl = loop_matrix(P, delayed[kind], measurement_sign=1.0)
+                poles = spectrum(Acl, states, offset=0, dt=dt, **iso(kind, Acl, 0))
             raw[kind].append(_point(poles, states, float(rpm), reported[kind] + SPARE_MODES))
     return {spec.kind: _result(spec, speeds, raw[spec.kind], states, reported[spec.kind],
                                n + extra[spec.kind], gyroscopic) for spec in loops}

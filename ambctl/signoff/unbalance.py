@@ -603,7 +603,7 @@ def sampled_responses(model, designs: dict, *, forcing, speeds, dt: float,
     import scipy.sparse.linalg as spla
 
     from ..loop_modes import ISOTROPY_TOL, quarter_turn
-    from .speed_expm import expm_along
+    from .speed_expm import expm_along, isotropic_turn
 
     nd = model.n_dofs
     n, m = 2 * nd, model.B.shape[1]
@@ -651,7 +651,10 @@ def sampled_responses(model, designs: dict, *, forcing, speeds, dt: float,
     batches = _batches(W.size, na + nk_max)
     # balanced: E_b = D⁻¹ e^{M T} D, interpolated along the speed where that is exact to
     # rounding (``speed_expm``)
-    exp_at = expm_along(*augmented(da), W, batch=batches[0].stop - batches[0].start)
+    M0, M1 = augmented(da)
+    # an isotropic rotor and a forward unbalance: each exponential from its half
+    exp_at = expm_along(M0, M1, W, batch=batches[0].stop - batches[0].start,
+                        turn=isotropic_turn(M0, M1, model.dofs, float(W.max())))
     for b in batches:
         w = W[b]
         E = exp_at(b)
@@ -680,7 +683,11 @@ def sampled_responses(model, designs: dict, *, forcing, speeds, dt: float,
             Acl[:, n:, :n] = Kd.B @ Cm
             Acl[:, n:, n:] = Kd.A
             As = Acl * (dc[None, None, :] / dc[None, :, None])
-            split = turn is not None and bool(np.all(turn.commutator(As) <= ISOTROPY_TOL))
+            # isotropic at the batch's ends (the exponentials between are combinations
+            # of the interpolation's, with the controller's blocks the same at every
+            # speed: they commute with J where those do)
+            split = turn is not None and bool(np.all(
+                turn.commutator(As[[0, -1]]) <= ISOTROPY_TOL))
             for i in wanted & set(range(b.start, b.stop)):
                 if split:                          # the half problem and its conjugate
                     lam = np.linalg.eigvals(turn.compress(As[i - b.start]))
@@ -690,15 +697,24 @@ def sampled_responses(model, designs: dict, *, forcing, speeds, dt: float,
             rhs = np.zeros((w.size, n + nk), dtype=complex)
             rhs[:, :n] = g_b / dcx[None, :]
             if split:
-                # (zI - A) x = g on V (C = U^H A U) and on its conjugate (conj C)
+                # (zI - A) x = g on V (C = U^H A U) and on its conjugate (conj C); a
+                # forward unbalance drives V alone: where g's backward part is at the
+                # rounding of g (below 16 eps of its forward part) it is left out, an
+                # error of the solve's own size (cond(zI - A) eps)
                 C = turn.compress(As)
                 h = turn.half
-                Z = np.concatenate([-C, -C.conj()])
-                Z[:, np.arange(h), np.arange(h)] += np.concatenate([z, z])[:, None]
-                g2 = np.concatenate([turn.restrict(rhs), turn.restrict(rhs.conj()).conj()])
+                gp, gm = turn.restrict(rhs), turn.restrict(rhs.conj()).conj()
+                both = bool(np.any(np.abs(gm).max(axis=1)
+                                   > 16 * np.finfo(float).eps * np.abs(gp).max(axis=1)))
+                Z = np.concatenate([-C, -C.conj()]) if both else -C
+                zz = np.concatenate([z, z]) if both else z
+                Z[:, np.arange(h), np.arange(h)] += zz[:, None]
+                g2 = np.concatenate([gp, gm]) if both else gp
                 y = np.linalg.solve(Z, g2[..., None])[..., 0]
-                xi = (turn.expand(y[:w.size].T)
-                      + turn.expand(y[w.size:].T.conj()).conj()).T * dc[None, :]
+                x_v = turn.expand(y[:w.size].T)
+                if both:
+                    x_v = x_v + turn.expand(y[w.size:].T.conj()).conj()
+                xi = x_v.T * dc[None, :]
             else:
                 Z = -As.astype(complex)
                 Z[:, np.arange(n + nk), np.arange(n + nk)] += z[:, None]

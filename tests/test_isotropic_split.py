@@ -49,11 +49,13 @@ def _turn(nd: int, nk: int, rng) -> np.ndarray:
     return J
 
 
-def _isotropic(nd: int, nk: int, seed: int) -> np.ndarray:
+def _isotropic(nd: int, nk: int, seed: int, count: int = 1) -> np.ndarray:
+    """A random matrix (count > 1: a stack of them) commuting with one J."""
     rng = np.random.default_rng(seed)
     J = _turn(nd, nk, rng)
-    X = rng.standard_normal(J.shape)
-    return (X - J @ X @ J) / 2              # the part of X that commutes with J
+    X = rng.standard_normal((count,) + J.shape)
+    out = (X - J @ X @ J) / 2               # the part of X that commutes with J
+    return out[0] if count == 1 else out
 
 
 def _kappa(A: np.ndarray) -> float:
@@ -198,3 +200,31 @@ def test_spindle_is_planar_so_its_signoff_is_the_full_problem():
     assert states.planar
     n = 2 * states.n_dofs
     assert isotropic_eig(np.eye(n + 2), states, offset=0) is None
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_half_exponential_equals_scipy_expm(seed):
+    """QuarterTurn.expm against scipy's expm of the full matrix: both scaling and
+    squaring (Higham 2008, ch. 10), backward errors of a few eps; held to
+    ``speed_expm.CHECK`` (1e-12 of max|E|), the interpolation's own acceptance."""
+    import scipy.linalg as sla
+
+    from ambctl.signoff.speed_expm import CHECK, expm_along, isotropic_turn
+
+    A, M1 = _isotropic(8, 4, seed, count=2)
+    M1 = M1 * 1e-3
+    turn = quarter_turn(A, _states(2).dofs, offset=0)
+    stack = np.stack([0.5 * A, 2.0 * A])
+    E, E0 = turn.expm(stack), sla.expm(stack)
+    assert np.abs(E - E0).max() <= CHECK * np.abs(E0).max()
+    # along a speed: M0 + Ω M1 with both isotropic, 40 speeds (interpolated)
+    W = np.linspace(0.0, 300.0, 40)
+    turn = isotropic_turn(0.3 * A, M1, _states(2).dofs, float(W.max()))
+    assert turn is not None
+    at, at0 = expm_along(0.3 * A, M1, W, turn=turn), expm_along(0.3 * A, M1, W)
+    F, F0 = at(np.arange(W.size)), at0(np.arange(W.size))
+    assert np.abs(F - F0).max() <= 2 * CHECK * np.abs(F0).max()
+    # an anisotropic speed term: no turn
+    B = M1.copy()
+    B[0, 1] += 1e-3 * np.abs(M1).max()
+    assert isotropic_turn(0.3 * A, B, _states(2).dofs, float(W.max())) is None

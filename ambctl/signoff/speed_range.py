@@ -30,7 +30,12 @@ the standstill loop's plus Ω A_G in its plant block; a sampled loop's ZOH plant
 matrix exponential of [[A(Ω), B], [0, 0]] T, affine in Ω) is shared by every design and
 interpolated along the speed from a few exponentials where that is exact to their
 rounding (``speed_expm``; else one per speed); a model without gyroscopic
-terms (a planar one) has the same loop at every speed, computed once.
+terms (a planar one) has the same loop at every speed, computed once. An isotropic loop
+(every node with x and y, a controller that treats them alike: the loop commutes with
+the quarter turn about the shaft, checked at each speed to ``loop_modes.ISOTROPY_TOL``)
+is decomposed on its forward and backward halves, a complex problem of half the size
+(``loop_modes.QuarterTurn``; its ZOH exponentials likewise): the same poles to
+rounding, and a pole pair degenerate at standstill may be numbered in the other order.
 """
 
 from __future__ import annotations

@@ -330,8 +330,254 @@ def _station(states: RotorStates, q: np.ndarray, pairs) -> tuple[float | None, s
     return at, (", ".join(named) or None)
 
 
+#: a loop is split into its forward and backward halves (``isotropic_eig``) when its
+#: matrix commutes with the quarter turn J to within this, relative to ‖A‖_F
+ISOTROPY_TOL = 1e-11
+
+
+@dataclass(frozen=True)
+class QuarterTurn:
+    """The quarter turn J about the shaft on a loop's state, and the +j eigenspace of J.
+
+    On the plant part x = [q; q'] J maps each node's x to y and y to -x (tx to ty, ty to
+    -tx); on the other states (controller, delay) it is J_k. A loop matrix that commutes
+    with J (an isotropic rotor and controller) leaves V = {v: J v = j v} invariant: with
+    the orthonormal basis U of V (plant part (e_a - j e_b)/√2), C = U^H A U holds half the
+    spectrum and its conjugate the other half (complex coordinates x + j y of an
+    isotropic rotor, forward and backward whirl apart: e.g. G. Genta, *Dynamics of
+    Rotating Systems*, Springer 2005, ch. 4).
+
+    Parameters
+    ----------
+    a, b : (h,) ndarray of int
+        The loop states paired by J (J e_a = e_b, J e_b = -e_a): x with y, tx with ty.
+    k : (nk,) ndarray of int
+        The other states.
+    Jk : (nk, nk) ndarray
+        J on them (J_k² = -I).
+    Uk : (nk, nk/2) ndarray of complex
+        An orthonormal basis of their +j eigenspace.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    k: np.ndarray
+    Jk: np.ndarray
+    Uk: np.ndarray
+
+    def __post_init__(self):
+        _freeze(self)
+
+    @property
+    def half(self) -> int:
+        """The half problem's size."""
+        return self.a.size + self.Uk.shape[1]
+
+    def _index(self, idx: np.ndarray):
+        """A slice for an evenly spaced index array (a view, no copy), else the array."""
+        if idx.size > 1:
+            step = int(idx[1] - idx[0])
+            if step > 0 and np.array_equal(idx, idx[0] + step * np.arange(idx.size)):
+                return slice(int(idx[0]), int(idx[-1]) + 1, step)
+        return idx
+
+    def _blocks(self, A: np.ndarray):
+        """The blocks A_rc of A (..., N, N), r, c in (a, b, k)."""
+        ids = {"a": self._index(self.a), "b": self._index(self.b), "k": self.k}
+        return lambda r, c: A[..., ids[r], :][..., :, ids[c]]
+
+    def commutator(self, A: np.ndarray) -> np.ndarray:
+        """‖A J - J A‖_F / ‖A‖_F of A (..., N, N), per matrix."""
+        A = np.asarray(A)
+        blk = self._blocks(A)
+
+        def sq(X):
+            return np.sum(X * X if np.isrealobj(X) else np.abs(X) ** 2, axis=(-2, -1))
+        # on the plant: (AJ - JA)_aa = A_ab + A_ba = -(AJ - JA)_bb, _ab = A_bb - A_aa = _ba
+        out = 2 * sq(blk("a", "b") + blk("b", "a")) + 2 * sq(blk("b", "b") - blk("a", "a"))
+        if self.k.size:
+            Jk = self.Jk
+            out = out + sq(blk("a", "k") @ Jk + blk("b", "k")) \
+                + sq(blk("b", "k") @ Jk - blk("a", "k")) \
+                + sq(blk("k", "b") - Jk @ blk("k", "a")) \
+                + sq(-blk("k", "a") - Jk @ blk("k", "b")) \
+                + sq(blk("k", "k") @ Jk - Jk @ blk("k", "k"))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.sqrt(out) / np.sqrt(sq(A))
+
+    def compress(self, A: np.ndarray) -> np.ndarray:
+        """C = U^H A U (..., N/2, N/2), complex: A on the +j eigenspace."""
+        A = np.asarray(A)
+        blk, ha, Uk = self._blocks(A), self.a.size, self.Uk
+        C = np.empty(A.shape[:-2] + (self.half, self.half), complex)
+        C[..., :ha, :ha] = 0.5 * (blk("a", "a") + blk("b", "b")) \
+            + 0.5j * (blk("b", "a") - blk("a", "b"))
+        if self.k.size:
+            h = 1.0 / math.sqrt(2.0)
+            C[..., :ha, ha:] = h * (blk("a", "k") + 1j * blk("b", "k")) @ Uk
+            C[..., ha:, :ha] = Uk.conj().T @ (h * (blk("k", "a") - 1j * blk("k", "b")))
+            C[..., ha:, ha:] = Uk.conj().T @ blk("k", "k") @ Uk
+        return C
+
+    def expm(self, M: np.ndarray) -> np.ndarray:
+        """exp(M) of real matrices M (..., N, N) that commute with J, from the complex
+        exponentials of their halves: exp(M) = 2 Re(U exp(C) R), R = U^H (I - jJ)/2 the
+        coordinates on V along the -j eigenspace (exp(M) commutes with J, and
+        exp(M) = U e^C R + its conjugate on V and its conjugate space)."""
+        import scipy.linalg as sla
+
+        M = np.asarray(M, dtype=float)
+        E = sla.expm(self.compress(M))          # (..., h, h) complex
+        a, b, k, Uk, Jk = self._index(self.a), self._index(self.b), self.k, self.Uk, self.Jk
+        ha, h = self.a.size, 1.0 / math.sqrt(2.0)
+        # rows: Y = U E (plant rows a: E/√2, b: -j E/√2; extra rows Uk E)
+        # columns: Y R (plant columns a: Y/√2, b: j Y/√2; extra columns Y Uk^H (I-jJk)/2)
+        N = M.shape[-1]
+        out = np.empty(M.shape[:-2] + (N, N))
+        top, low = E[..., :ha, :], E[..., ha:, :]
+        Rk = Uk.conj().T @ (np.eye(k.size) - 1j * Jk) / 2 if k.size else None
+        for rows, Y in ((a, top * h), (b, -1j * h * top)) + (
+                ((k, Uk @ low),) if k.size else ()):
+            blockrow = out[..., rows, :]
+            blockrow[..., :, a] = 2 * (Y[..., :, :ha] * h).real
+            blockrow[..., :, b] = 2 * (1j * h * Y[..., :, :ha]).real
+            if k.size:
+                blockrow[..., :, k] = 2 * (Y[..., :, ha:] @ Rk).real
+            out[..., rows, :] = blockrow
+        return out
+
+    def restrict(self, g: np.ndarray) -> np.ndarray:
+        """U^H g of vectors g (..., N): the +j component's coordinates (J-projection
+        (I - jJ)/2 first, so that the -j component drops out when J is not orthogonal)."""
+        a, b, k, h = self.a, self.b, self.k, 1.0 / math.sqrt(2.0)
+        out = np.empty(g.shape[:-1] + (self.half,), complex)
+        Jg = np.empty_like(g, dtype=complex)
+        Jg[..., a], Jg[..., b] = -g[..., b], g[..., a]
+        if k.size:
+            Jg[..., k] = g[..., k] @ self.Jk.T
+        gp = (g - 1j * Jg) / 2
+        out[..., :a.size] = (gp[..., a] + 1j * gp[..., b]) * h
+        if k.size:
+            out[..., a.size:] = gp[..., k] @ self.Uk.conj()
+        return out
+
+    def expand(self, W: np.ndarray) -> np.ndarray:
+        """U W: vectors of the +j eigenspace (N, ...) from their coordinates (N/2, ...)."""
+        a, b, k, h = self.a, self.b, self.k, 1.0 / math.sqrt(2.0)
+        V = np.empty((a.size + b.size + k.size,) + W.shape[1:], complex)
+        V[a] = W[:a.size] * h
+        V[b] = -1j * W[:a.size] * h
+        if k.size:
+            V[k] = np.tensordot(self.Uk, W[a.size:], axes=1)
+        return V
+
+
+def quarter_turn(A: np.ndarray, dofs, *, offset: int) -> QuarterTurn | None:
+    """The quarter turn J with which a loop matrix commutes, or None.
+
+    Parameters
+    ----------
+    A : (N, N) ndarray
+        The loop matrix, plant state x = [q; q'] from ``offset`` on.
+    dofs : sequence of str
+        The names of q (``n<node>.<x|y|tx|ty>``).
+    offset : int
+        Index of x in the loop's state.
+
+    Returns
+    -------
+    QuarterTurn or None
+        None when a DOF has no partner, the other states have no J_k (solved in the
+        least-squares sense from A_pk A_kk^i J_k = J_p A_pk A_kk^i, i < n_k, which J_k
+        must satisfy), or ‖A J - J A‖_F > ``ISOTROPY_TOL`` ‖A‖_F.
+    """
+    A = np.asarray(A, dtype=float)
+    N, nd = A.shape[0], len(dofs)
+    index = {d: i for i, d in enumerate(dofs)}
+    a_q, b_q = [], []
+    for d, i in index.items():
+        node, _, what = d.partition(".")
+        if what in ("x", "tx"):
+            j = index.get(f"{node}.{'y' if what == 'x' else 'ty'}")
+            if j is None:
+                return None
+            a_q.append(i)
+            b_q.append(j)
+    if 2 * len(a_q) != nd or N < offset + 2 * nd:
+        return None
+    a_q, b_q = np.array(a_q, int), np.array(b_q, int)
+    ar, br = np.concatenate([a_q, nd + a_q]), np.concatenate([b_q, nd + b_q])
+    k = np.r_[0:offset, offset + 2 * nd:N].astype(int)
+    nk = k.size
+    norm = float(np.linalg.norm(A))
+    if nk % 2 or not (np.isfinite(norm) and norm > 0):
+        return None
+    Jk, Uk = np.zeros((0, 0)), np.zeros((0, 0), complex)
+    if nk:
+        X, Akk = A[offset:offset + 2 * nd][:, k], A[np.ix_(k, k)]
+        lhs, rhs = [], []
+        for _ in range(nk):
+            s = float(np.linalg.norm(X))
+            if not (np.isfinite(s) and s > 0):
+                break
+            X = X / s
+            JX = np.empty_like(X)
+            JX[ar], JX[br] = -X[br], X[ar]
+            lhs.append(X)
+            rhs.append(JX)
+            X = X @ Akk
+        if not lhs:
+            return None
+        Jk, _, rank, _ = np.linalg.lstsq(np.vstack(lhs), np.vstack(rhs), rcond=None)
+        size = max(1.0, float(np.linalg.norm(Jk)) ** 2)
+        if rank < nk or not np.linalg.norm(Jk @ Jk + np.eye(nk)) <= 1e-9 * size:
+            return None
+        Uk = np.linalg.svd(np.eye(nk) - 1j * Jk)[0][:, :nk // 2]
+    turn = QuarterTurn(a=offset + ar, b=offset + br, k=k, Jk=Jk, Uk=Uk)
+    return turn if turn.commutator(A) <= ISOTROPY_TOL else None
+
+
+def isotropic_eig(A: np.ndarray, states: RotorStates | None, *,
+                  offset: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The eigenvalues and eigenvectors of an isotropic loop from the problem of half its
+    size (``QuarterTurn``), or None when the loop is not isotropic.
+
+    Parameters
+    ----------
+    A : (N, N) ndarray
+        The loop matrix, continuous [1/s] or per sample.
+    states : RotorStates or None
+        The rotor's DOFs in the plant part (None or planar: not split).
+    offset : int
+        Index of the plant state x = [q; q'] in the loop's state.
+
+    Returns
+    -------
+    tuple of (N,) ndarray and (N, N) ndarray, or None
+        (λ, V) as ``numpy.linalg.eig`` returns them, in another order: the half
+        problem's eigenpairs (λ, U w), then their conjugates; an eigenvalue with
+        |Im λ| <= 16 eps max|λ| is made exactly real, as the real ``geev`` returns it.
+        None when A does not commute with J (``quarter_turn``).
+    """
+    if states is None or states.planar:
+        return None
+    turn = quarter_turn(A, states.dofs, offset=offset)
+    return None if turn is None else _split_eig(A, turn)
+
+
+def _split_eig(A: np.ndarray, turn: QuarterTurn) -> tuple[np.ndarray, np.ndarray]:
+    """``isotropic_eig`` on a quarter turn with which A commutes."""
+    lam, W = np.linalg.eig(turn.compress(np.asarray(A, dtype=float)))
+    V = turn.expand(W)
+    scale = float(np.abs(lam).max()) if lam.size else 0.0
+    real = np.abs(lam.imag) <= 16 * np.finfo(float).eps * scale
+    lam[real] = lam[real].real
+    return np.concatenate([lam, lam.conj()]), np.hstack([V, V.conj()])
+
+
 def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
-             dt: float | None = None) -> LoopSpectrum:
+             dt: float | None = None, isotropic: bool = False,
+             turn: QuarterTurn | None = None) -> LoopSpectrum:
     """The poles of a closed loop with the plant parts of their eigenvectors.
 
     Parameters
@@ -345,6 +591,15 @@ def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
         order for ``loop.close``, 0 for ``discretise.sampled_loop``).
     dt : float, optional
         Sample time T [s] of a sampled loop; None for a continuous one.
+    isotropic : bool
+        Try the half-size problem of an isotropic loop first (``isotropic_eig``; the
+        full ``numpy.linalg.eig`` when the loop is not isotropic). The poles are the
+        same to rounding; the eigenvectors of a repeated pole are another basis of its
+        eigenspace.
+    turn : QuarterTurn, optional
+        With ``isotropic``: the quarter turn of an earlier loop of the same design (at
+        another speed), tried first (its commutator checked on A; ``quarter_turn``
+        solved anew when it does not hold).
 
     Returns
     -------
@@ -355,7 +610,13 @@ def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
     from .model.modes import _REPEATED, _is_real_root
 
     A = np.asarray(A, dtype=float)
-    lam, V = np.linalg.eig(A) if states is not None else (np.linalg.eigvals(A), None)
+    split = None
+    if isotropic and states is not None and not states.planar:
+        if turn is None or not turn.commutator(A) <= ISOTROPY_TOL:
+            turn = quarter_turn(A, states.dofs, offset=offset)
+        split = None if turn is None else _split_eig(A, turn)
+    lam, V = split if split is not None else (
+        np.linalg.eig(A) if states is not None else (np.linalg.eigvals(A), None))
     stable = (is_stable(lam) if dt is None
               else bool(lam.size == 0 or np.abs(lam).max() < 1.0))
     keep = lam.imag >= 0

@@ -41,6 +41,29 @@ DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks of erro
 
 EXIT_FAILED, EXIT_BAD_INPUT = 1, 2
 
+#: ``--blas-threads``: the BLAS thread limit the computing commands run under (set by the
+#: app's callback before a command runs; 0 leaves OpenBLAS's own setting)
+_BLAS = {"threads": 1}
+
+
+@app.callback()
+def _options(blas_threads: Annotated[int, typer.Option(
+        "--blas-threads", min=0, envvar="AMBCTL_BLAS_THREADS", show_envvar=True,
+        metavar="N",
+        help="BLAS (OpenBLAS) threads while a command computes; 0 leaves the library's "
+             "own setting (one per core, or OPENBLAS_NUM_THREADS). ambctl's matrices "
+             "are small, where more threads cost CPU and time.")] = 1) -> None:
+    """Design and simulate controllers for rotors on active magnetic bearings."""
+    _BLAS["threads"] = blas_threads
+
+
+def _blas_limit():
+    """The ``--blas-threads`` limit, entered only by a command that computes (so that
+    ``--help`` loads no BLAS)."""
+    from .blas import limit_blas_threads
+
+    return limit_blas_threads(_BLAS["threads"])
+
 
 def _emit(summary: dict, as_json: bool, text: str = "", *, err: bool = False) -> None:
     """Print the run's summary: one JSON object on stdout with --json (the human text
@@ -168,8 +191,9 @@ def _run_stage(config: Path, out: Path | None, overrides, as_json: bool, debug: 
     """Run the pipeline to a stage and write its files; Ctrl-C is exit 130, with the
     JSON summary too (an interrupted write is cleaned up by the next run)."""
     try:
-        _run_stage_body(config, out, overrides, as_json, debug, command, design_dir,
-                        simulate)
+        with _blas_limit():
+            _run_stage_body(config, out, overrides, as_json, debug, command, design_dir,
+                            simulate)
     except KeyboardInterrupt:
         if debug:
             raise
@@ -292,7 +316,8 @@ def validate(config: ConfigArg, set_: SetOpt = None, as_json: JsonOpt = False,
 
     cfg = _load(config, set_, debug, as_json)
     try:
-        result = run(cfg, until=COMMANDS["validate"][0])
+        with _blas_limit():
+            result = run(cfg, until=COMMANDS["validate"][0])
     except AmbctlError as exc:
         _fail(exc, debug, as_json)
     _emit(report.validation_summary(result, source=str(config)), as_json,
@@ -459,12 +484,13 @@ def sweep(config: ConfigArg, grid: GridOpt = None, zip_: ZipOpt = None,
     try:
         from .sweep import run_sweep
 
-        result = run_sweep(config, grid=grid or (), zipped=zip_ or (),
-                           overrides=set_ or (), until=until, workers=workers,
-                           scheduler=scheduler, out=out, keep_points=keep_points,
-                           columns=_names(columns), pareto=_names([pareto] if pareto
-                                                                  else None),
-                           on_record=progress)
+        with _blas_limit():
+            result = run_sweep(config, grid=grid or (), zipped=zip_ or (),
+                               overrides=set_ or (), until=until, workers=workers,
+                               scheduler=scheduler, out=out, keep_points=keep_points,
+                               columns=_names(columns),
+                               pareto=_names([pareto] if pareto else None),
+                               on_record=progress)
     except KeyboardInterrupt:
         progress.close()
         if debug:

@@ -18,6 +18,8 @@ The pipeline, in order (each name is loaded on first use, so that ``import ambct
                                (``ambctl sweep``), the shared stages run once
 - ``read_saved``               saved.py      a saved run's controllers, the design source
                                of ``run(cfg, saved=...)`` (``ambctl check``)
+- ``limit_blas_threads``       blas.py       a ``with`` block on at most N BLAS threads
+                               (``ambctl --blas-threads N``, default 1)
 - report.py (JSON, CSV, gains), plots.py (PNG), workers.py (a run's files made in
   this process and one forked worker), cli.py (the ``ambctl`` command)
 
@@ -38,11 +40,12 @@ _PUBLIC = {
     "evaluate": "cost", "quadratic_cost": "cost",
     "run": "pipeline", "RunResult": "pipeline",
     "read_saved": "saved",
+    "limit_blas_threads": "blas",
     "AmbctlError": "errors", "ConfigError": "errors", "ModelError": "errors",
     "DesignError": "errors", "SimulationError": "errors",
 }
 _MODULES = ("errors", "types", "signals", "config", "model", "design", "loop", "cost",
-            "simulate", "pipeline", "sweep", "saved", "report", "plots", "cli")
+            "simulate", "pipeline", "sweep", "saved", "report", "plots", "blas", "cli")
 __all__ = list(_PUBLIC)
 
 

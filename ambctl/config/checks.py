@@ -176,6 +176,16 @@ def requirement_problems(cfg: Config) -> list[Problem]:
                                         f"{weight} and {', '.join(both)} both state the "
                                         f"weight on {on}: give the filter {weight} or the "
                                         f"requirements, not both"))
+        me = getattr(w, "model_error", None)
+        if me is not None and w.W3 is not None:
+            problems.append(Problem("weights.model_error",
+                                    "W3 and model_error both state the weight on T: give "
+                                    "the filter W3 or the model error, not both"))
+        if me is not None and not me.relative < me.high_frequency:
+            problems.append(Problem("weights.model_error.relative",
+                                    f"expected a relative error [-] below high_frequency = "
+                                    f"{me.high_frequency:g} (the error grows above from_hz), "
+                                    f"got {me.relative:g}"))
         if given:
             if w.bandwidth_hz is None and w.W1 is None:
                 problems.append(Problem("weights.bandwidth_hz",
@@ -252,7 +262,8 @@ def _weights_presence(cfg: Config) -> list[Problem]:
         return [Problem(f"weights.{key}", "not used with plant.generalized, whose "
                                           "matrices already contain the weights; remove "
                                           "it (weights: is not needed there)")
-                for key in ("Q", "R", "S", "W1", "W2", "W3", *REQUIREMENT_KEYS)
+                for key in ("Q", "R", "S", "W1", "W2", "W3", *REQUIREMENT_KEYS,
+                            "model_error")
                 if getattr(cfg.weights, key) is not None]
     if cfg.weights is not None or not (state_fb or output_fb):
         return []

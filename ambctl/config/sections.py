@@ -90,6 +90,19 @@ class WeightFilter(_Section):
         return self
 
 
+class ModelErrorSpec(_Section):
+    """A multiplicative model error |Δ(jω)| ≤ |W3(jω)| that grows above a frequency
+    (``ambctl.design.weights.model_error_weight``): robust stability asks |T| < 1/|W3|."""
+
+    relative: positive("-") = Field(description="relative model error at low frequency "
+                                                "[-] (0.1 = 10 %)")
+    from_hz: positive("Hz") = Field(description="frequency [Hz] above which the error "
+                                                "grows, 20 dB/decade")
+    high_frequency: positive("-") = Field(2.0, description="relative error at high "
+                                                           "frequency [-] (default 2: "
+                                                           "200 %)")
+
+
 class WeightsSection(_Section):
     """Cost weights: LQR's Q, R, S ('energy' for Q, a number times I, a list (diagonal)
     or a matrix), and the mixed-sensitivity filters W1 (on S), W2 (on KS), W3 (on T)."""
@@ -118,6 +131,11 @@ class WeightsSection(_Section):
     roll_off_hz: positive("Hz") | None = Field(
         None, description="frequency [Hz] above which |KS| is held to max_current_a "
                           "(default 10 bandwidth_hz)")
+    # the weight on T stated as a requirement (instead of W3)
+    model_error: ModelErrorSpec | None = Field(
+        None, description="multiplicative model error {relative, from_hz, high_frequency}: "
+                          "W3 = (tau s + r0)/((tau/r_inf) s + 1), tau = r0/(2 pi from_hz), "
+                          "on T (instead of W3)")
 
 
 class ScalingSection(_Section):

@@ -424,6 +424,30 @@ def free_block(P, X, Y, Bh, Ch, Dh, gamma, form="symmetric"):
     return K - (P.A + P.B2 @ Dh @ P.C2).T
 
 
+def normalise_bound(P, gamma: float):
+    """The plant whose symmetric bounded-real LMI at the bound 1 is that of P at γ.
+
+    B1, D21, C1 and D12 divided by √γ and D11 by γ: the congruence diag(I, I/√γ, I/√γ)
+    on the (ξ, w, z) rows of the LMI of ``hinf_lmi`` (symmetric form) turns its −γI
+    blocks into −I, with the same X, Y, Â, B̂, Ĉ, D̂, so the same controller (A, B2, C2
+    are unchanged) and ‖T_zw‖∞ of P = γ ‖T_zw‖∞ of the normalised plant.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The plant.
+    gamma : float
+        The bound.
+
+    Returns
+    -------
+    GeneralizedPlant
+    """
+    r = 1.0 / np.sqrt(gamma)
+    return replace(P, B1=P.B1 * r, D21=P.D21 * r, C1=P.C1 * r, D12=P.D12 * r,
+                   D11=P.D11 / gamma)
+
+
 def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
                            bound_factor: float = 10.0, eps: float = 1e-6):
     """H∞ controller at a bound from the change-of-variables LMI, well conditioned.
@@ -473,7 +497,11 @@ def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
         X, Y = np.diag(sigma), V
     else:
         raise ValueError(f"fixed must be 'X' or 'Y', not {fixed!r}")
-    L1, L2 = split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma)
+    # the bound normalised to 1 (``normalise_bound``): the same variables, the LMI's
+    # -γI blocks become -I. Unnormalised, CLARABEL called this SDP unbounded on
+    # rotor-like plants with γ ≈ 1e3 (unscaled currents and 1 V/m sensors)
+    Pn = normalise_bound(P, gamma)
+    L1, L2 = split_hinf_lmis(Pn, X, Y, Bh, Ch, Dh, 1.0)
     beta = bound_factor * max(1.0, float(sigma.max()))
     cons = [L1 << -eps * np.eye(L1.shape[0]), L2 << -eps * np.eye(L2.shape[0]),
             V - a * np.diag(1.0 / sigma) >> 0, a >= 1, cp.trace(V) <= beta * n]
@@ -484,5 +512,5 @@ def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
           solvers=("CLARABEL",), options=CONDITIONING_OPTIONS)
     Xv = V.value if fixed == "Y" else np.diag(sigma)
     Yv = np.diag(sigma) if fixed == "Y" else V.value
-    Ah = free_block(P, Xv, Yv, Bh.value, Ch.value, Dh.value, gamma)
+    Ah = free_block(Pn, Xv, Yv, Bh.value, Ch.value, Dh.value, 1.0)
     return controller_from_variables(P, Xv, Yv, Ah, Bh.value, Ch.value, Dh.value)

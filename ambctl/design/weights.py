@@ -20,6 +20,17 @@ mixed-sensitivity design), w(s) = (s/M + ω_B)/(s + ω_B A), |w(0)| = 1/A,
   (|W2(j∞)| = 1/u_k, |W2(jω_r)| = |1 + jε|/(√2 u_k)). In the form above 1/M = 1/u_k,
   1/A = ε/u_k, ω_B = ε ω_r/u_k.
 
+- W3 on T, from a multiplicative model error (``weights.model_error``): the true plant
+  is G (I + Δ) or (I + Δ) G with |Δ(jω)| ≤ |W3(jω)|, which the loop survives if
+  |T(jω)| < 1/|W3(jω)| at every frequency (S&P eq. 7.33). With r0 = ``relative``, the
+  error at low frequency, f0 = ``from_hz``, above which it grows by 20 dB/decade, and
+  r∞ = ``high_frequency`` (default 2), the weight is S&P's eq. 7.28,
+  W3(s) = (τ s + r0)/((τ/r∞) s + 1), τ = r0/(2π f0): |W3(0)| = r0, |W3(j∞)| = r∞, a zero
+  at 2π f0 and a pole at 2π f0 r∞/r0, |W3| = 1 near f0/r0 (the frequency above which the
+  model may be 100 % wrong, where |T| must have fallen below 1). In the form above
+  1/A = r0, 1/M = r∞, ω_B = 2π r∞ f0. T is a ratio of sensor signals, so W3 does not
+  depend on the scaling.
+
 In physical terms (with the machine scaling) the high-frequency requirement is
 |K(jω)| ≲ ``max_current_a`` / (h0 g) [A/V] above ``roll_off_hz``: the controller commands
 at most ``max_current_a`` for a displacement of one air gap h0 (g the sensor gain).
@@ -27,7 +38,8 @@ at most ``max_current_a`` for a displacement of one air gap h0 (g the sensor gai
 References
 ----------
 .. [1] S. Skogestad and I. Postlethwaite, Multivariable Feedback Control: Analysis and
-   Design, Wiley, 1996 (1st ed.), eq. 2.72 and §3.4.6.
+   Design, Wiley, 1996 (1st ed.), eq. 2.72 and §3.4.6; eqs. 7.28 and 7.33 (§7.4, §7.5:
+   multiplicative uncertainty and robust stability) for W3.
 """
 
 from __future__ import annotations
@@ -221,6 +233,43 @@ class ResolvedWeights:
                 "W1": one(self.W1, "S"), "W2": w2, "W3": one(self.W3, "T")}
 
 
+#: the model error's default relative error at high frequency (S&P §7.4.1: r∞ "typically
+#: 2 or larger")
+DEFAULT_HIGH_FREQUENCY_ERROR = 2.0
+
+
+def model_error_weight(*, relative: float, from_hz: float,
+                       high_frequency: float = DEFAULT_HIGH_FREQUENCY_ERROR) -> Filter:
+    """W3 on T from a multiplicative model error (the formula of the module docstring).
+
+    Parameters
+    ----------
+    relative : float
+        r0, the relative model error at low frequency [-], below ``high_frequency``.
+    from_hz : float
+        f0, the frequency above which the error grows by 20 dB/decade [Hz].
+    high_frequency : float
+        r∞, the relative error at high frequency [-] (default 2).
+
+    Returns
+    -------
+    Filter
+        W3(s) = (τ s + r0)/((τ/r∞) s + 1), τ = r0/(2π f0): dc_gain r0, hf_gain r∞,
+        crossover_hz r∞ f0.
+
+    Examples
+    --------
+    >>> w = model_error_weight(relative=0.1, from_hz=100.0)
+    >>> (w.dc_gain, w.hf_gain, w.crossover_hz)
+    (0.1, 2.0, 200.0)
+    """
+    r0, rinf, f0 = float(relative), float(high_frequency), float(from_hz)
+    if not 0 < r0 < rinf:
+        raise ValueError(f"the model error's relative ({r0:g}) must be positive and below "
+                         f"high_frequency ({rinf:g})")
+    return Filter(dc_gain=r0, hf_gain=rinf, crossover_hz=rinf * f0)
+
+
 def has_requirements(spec) -> bool:
     """Whether a ``weights:`` section states any mixed-sensitivity requirement.
 
@@ -287,19 +336,31 @@ def resolve_filters(spec, scaling) -> ResolvedWeights:
     -------
     ResolvedWeights
     """
+    W3, error = spec.W3, getattr(spec, "model_error", None)
+    me = None
+    if error is not None:
+        me = {"relative": error.relative, "from_hz": error.from_hz,
+              "high_frequency": error.high_frequency,
+              "formula": "W3 = (tau s + relative)/((tau/high_frequency) s + 1), "
+                         "tau = relative/(2 pi from_hz); robust stability: |T| < 1/|W3|"}
+        W3 = model_error_weight(relative=error.relative, from_hz=error.from_hz,
+                                high_frequency=error.high_frequency)
     if not has_requirements(spec):
         m = len(scaling.inputs)
         return ResolvedWeights(W1=spec.W1, W2=None if spec.W2 is None else (spec.W2,) * m,
-                               W3=spec.W3, form="filters")
+                               W3=W3, form="filters",
+                               requirements=None if me is None else {"model_error": me})
     req = {"bandwidth_hz": spec.bandwidth_hz, "max_current_a": spec.max_current_a,
            "sensitivity_peak": spec.sensitivity_peak or DEFAULT_SENSITIVITY_PEAK,
            "steady_state_error": spec.steady_state_error or DEFAULT_STEADY_STATE_ERROR,
            "roll_off_hz": spec.roll_off_hz or DEFAULT_ROLL_OFF_RATIO * spec.bandwidth_hz,
            "effort_low_frequency_ratio": EFFORT_LOW_FREQUENCY_RATIO}
+    if me is not None:
+        req["model_error"] = me
     W1, W2 = requirement_weights(bandwidth_hz=spec.bandwidth_hz,
                                  max_current_a=spec.max_current_a,
                                  input_scales=scaling.input_scales,
                                  sensitivity_peak=req["sensitivity_peak"],
                                  steady_state_error=req["steady_state_error"],
                                  roll_off_hz=req["roll_off_hz"])
-    return ResolvedWeights(W1=W1, W2=W2, W3=spec.W3, form="requirements", requirements=req)
+    return ResolvedWeights(W1=W1, W2=W2, W3=W3, form="requirements", requirements=req)

@@ -72,6 +72,7 @@ from .generalized import (
     undo_loop_shift,
     without_feedthrough,
 )
+from .diagnose import Attempts, advice, failure_message
 from .gamma_search import bisect, projection_solutions, regular
 from .lmi_tools import (
     GAMMA_TOLERANCES,
@@ -609,50 +610,122 @@ def hinf(P: GeneralizedPlant, *, method: str = "lmi", gamma_margin: float = 0.02
     P0 = without_feedthrough(P) if shifted else P
     K = None
     search = {"requested": gamma_search}
+    attempts = Attempts()
+    singular = regular(P0)
+    best_gamma = None           # the smallest γ any search gave, for the advice
+
+    def by_riccati():
+        """The Hamiltonian γ search and the controller on its Riccati solutions, or
+        None (with the reason in notes and attempts)."""
+        nonlocal best_gamma
+        t0 = time.perf_counter()
+        try:
+            opt = hamiltonian_gamma(P0, gamma_margin, progress=say)
+        except DesignError as exc:
+            notes.append(f"γ search: lmi (projection SDP) instead of hamiltonian: {exc}")
+            attempts.add("Hamiltonian γ bisection", str(exc))
+            return None
+        finally:
+            timings["solve_gamma"] = timings.get("solve_gamma", 0.0) + \
+                time.perf_counter() - t0
+        best_gamma = opt.gamma
+        attempts.add("Hamiltonian γ bisection", f"γ_opt = {opt.gamma:.6g} "
+                                                f"({opt.search['steps']} Riccati tests)")
+        t0 = time.perf_counter()
+        say(f"conditioned LMI at γ = {opt.gamma * (1 + gamma_margin):.6g}")
+        last = None
+        out = None
+        for Pb, sigma in ((opt.plant, opt.sigma), *opt.alternatives):
+            try:
+                Kr, gamma, tried = _reconstruct(P0, Pb, opt.gamma, gamma_margin, sigma,
+                                                opt.alpha, steps=2)
+                out = (opt, Kr, gamma, tried)
+                break
+            except DesignError as exc:
+                last = exc
+        timings["conditioned_solve_and_reconstruct"] = (
+            timings.get("conditioned_solve_and_reconstruct", 0.0) + time.perf_counter() - t0)
+        if out is None:
+            attempts.add(f"conditioned LMI on the Riccati solutions "
+                         f"({1 + len(opt.alternatives)} balancing(s))", str(last))
+            notes.append(f"γ search: the controller could not be built on the Riccati "
+                         f"solutions ({last}); the projection SDP was used instead")
+        else:
+            attempts.add("conditioned LMI on the Riccati solutions",
+                         f"controller at γ = {out[2]:.6g}")
+        return out
+
+    def by_sdp():
+        """The projection SDP and the controller on its R, S, or raise DesignError."""
+        nonlocal best_gamma
+        t0 = time.perf_counter()
+        say("γ SDP (projection LMIs, CLARABEL)")
+        try:
+            opt = optimal_gamma(P0)
+        except DesignError as exc:
+            attempts.add("projection SDP (γ minimisation, CLARABEL then SCS)", str(exc))
+            raise
+        finally:
+            timings["solve_gamma"] = timings.get("solve_gamma", 0.0) + \
+                time.perf_counter() - t0
+        best_gamma = opt.gamma if best_gamma is None else min(best_gamma, opt.gamma)
+        attempts.add("projection SDP", f"γ_opt = {opt.gamma:.6g}")
+        t1 = time.perf_counter()
+        say(f"conditioned LMI at γ = {opt.gamma * (1 + gamma_margin):.6g}")
+        try:
+            Kr, gamma, tried = _reconstruct(P0, opt.plant, opt.gamma, gamma_margin,
+                                            opt.sigma, opt.alpha)
+        except DesignError as exc:
+            attempts.add("conditioned LMI on the SDP's R and S (back-offs "
+                         f"{', '.join(f'{b * gamma_margin:.0%}' for b in BACKOFF_STEPS)})",
+                         str(exc))
+            raise
+        finally:
+            timings["conditioned_solve_and_reconstruct"] = (
+                timings.get("conditioned_solve_and_reconstruct", 0.0)
+                + time.perf_counter() - t1)
+        search.update(method="lmi", steps=opt.solves, seconds=time.perf_counter() - t0)
+        return opt, Kr, gamma, tried
+
+    def fail(exc):
+        hints = advice(P0, gamma=best_gamma, method="lmi", gamma_search=gamma_search,
+                       regular=not singular)
+        return DesignError(failure_message(f"H∞ (lmi): no controller ({exc})", attempts,
+                                           hints))
+
+    found = None
     if gamma_search == "hamiltonian":
-        singular = regular(P0)
         if singular:
             notes.append("γ search: lmi (projection SDP) instead of hamiltonian: the plant "
                          "is not regular (" + "; ".join(singular) + ")")
         else:
-            t0 = time.perf_counter()
-            try:
-                opt = hamiltonian_gamma(P0, gamma_margin, progress=say)
-            except DesignError as exc:
-                notes.append(f"γ search: lmi (projection SDP) instead of hamiltonian: {exc}")
-                opt = None
-            timings["solve_gamma"] = time.perf_counter() - t0
-            if opt is not None:
-                search.update(opt.search)
-                t0 = time.perf_counter()
-                say(f"conditioned LMI at γ = {opt.gamma * (1 + gamma_margin):.6g}")
-                last = None
-                for Pb, sigma in ((opt.plant, opt.sigma), *opt.alternatives):
-                    try:
-                        K, gamma, tried = _reconstruct(P0, Pb, opt.gamma, gamma_margin,
-                                                       sigma, opt.alpha, steps=2)
-                        gam_opt = opt.gamma
-                        break
-                    except DesignError as exc:
-                        last = exc
-                if K is None:
-                    notes.append(f"γ search: the controller could not be built on the "
-                                 f"Riccati solutions ({last}); the projection SDP was used "
-                                 f"instead")
-                    search = {"requested": gamma_search}
-                timings["conditioned_solve_and_reconstruct"] = time.perf_counter() - t0
-    if K is None:
-        t0 = time.perf_counter()
-        say("γ SDP (projection LMIs, CLARABEL)")
-        opt = optimal_gamma(P0)
-        Pb, alpha, sigma, gam_opt = opt.plant, opt.alpha, opt.sigma, opt.gamma
-        timings["solve_gamma"] = timings.get("solve_gamma", 0.0) + time.perf_counter() - t0
-        search.update(method="lmi", steps=opt.solves, seconds=time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        say(f"conditioned LMI at γ = {gam_opt * (1 + gamma_margin):.6g}")
-        K, gamma, tried = _reconstruct(P0, Pb, gam_opt, gamma_margin, sigma, alpha)
-        timings["conditioned_solve_and_reconstruct"] = (
-            timings.get("conditioned_solve_and_reconstruct", 0.0) + time.perf_counter() - t0)
+            found = by_riccati()
+            if found is not None:
+                search.update(found[0].search)
+    if found is None:
+        try:
+            found = by_sdp()
+        except DesignError as exc:
+            if gamma_search == "lmi" and not singular:
+                # the SDP failed: the Riccati route is the other way to the controller
+                notes.append(f"the projection SDP failed ({exc}); the Hamiltonian γ "
+                             f"search was tried instead")
+                found = by_riccati()
+                if found is None:
+                    raise fail(exc) from None
+                search.update(found[0].search)
+            else:
+                raise fail(exc) from None
+    opt, K, gamma, tried = found
+    gam_opt = opt.gamma
+    if best_gamma is not None and best_gamma < gam_opt * (1 - GAMMA_TOLERANCE):
+        # the Riccati bisection found a lower γ than the SDP that built the controller:
+        # the SDP's optimum is then above the true one (the closed loop decides)
+        notes.append(f"the Hamiltonian γ search found γ_opt = {best_gamma:.6g}, "
+                     f"{100 * (gam_opt / best_gamma - 1):.3g} % below the projection SDP's "
+                     f"{gam_opt:.6g}, which built the controller: the SDP stopped above "
+                     f"the optimum, which is at most {best_gamma:.6g} if the Riccati "
+                     f"solutions are accurate")
     if shifted:
         K = undo_loop_shift(K, P.D22, what="H∞ (lmi)")
         notes.append(LOOP_SHIFT_NOTE)

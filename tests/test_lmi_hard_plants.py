@@ -171,6 +171,7 @@ def test_rig_failure_is_exit_1_with_the_advice_in_design_json(monkeypatch, tmp_p
     d["scaling"] = "none"
     d["reduce"]["error_up_to_hz"] = 200.0
     d["output"] = {"plots": False}
+    d["controller"]["hinf"] = {"baseline": "never"}
     path = tmp_path / "rig.yaml"
     path.write_text(yaml.safe_dump(d, sort_keys=False))
     out = tmp_path / "out"
@@ -182,3 +183,32 @@ def test_rig_failure_is_exit_1_with_the_advice_in_design_json(monkeypatch, tmp_p
     assert "tried: (1)" in text and "What to change:" in text
     assert "rotor.damping.modal" in text and "scaling: machine" in text
     assert not (out / "gains.npz").exists()
+
+
+def test_a_failed_mixed_design_says_what_to_change(monkeypatch):
+    from ambctl.design import mixed
+    from ambctl.design.mixed import h2hinf
+
+    monkeypatch.setattr(mixed, "optimal_gamma", _solver_fails)
+    P = synthesis_plant(0, "none", elastic_modes=1, zeta=(3e-5, 3e-5),
+                        band_hz=(1200.0, 1200.0))
+    # the effort channel (W2 u): W1's D11 cannot be cancelled on the whole of z
+    with pytest.raises(DesignError) as info:
+        h2hinf(P, h2_z=[2, 3])
+    text = str(info.value)
+    assert text.startswith("H2/H∞: no controller; tried: (1) γ search (lmi)"), text
+    assert "CLARABEL stopped on a numerical error" in text
+    assert "ζ = 3e-05 at 1.2 kHz" in text and "controller.type: hinf" in text
+    assert "gamma_search" not in text.split("What to change:")[1]
+
+
+def test_the_baseline_skips_lightly_damped_plants():
+    """hinfsyn in-process ran 18 minutes on the rig (ζ = 3e-5): auto skips it, saying so."""
+    from ambctl.design.hinf import riccati_baseline
+
+    P = synthesis_plant(1, "machine", elastic_modes=1, zeta=(3e-5, 3e-5),
+                        band_hz=(1200.0, 1200.0))
+    assert P.order <= hinf_module.BASELINE_ORDER
+    ric = riccati_baseline(P, policy="auto")
+    assert ric.where == "skipped" and ric.controller is None
+    assert "ζ = 3e-05 at 1200 Hz" in ric.note and "baseline: always" in ric.note

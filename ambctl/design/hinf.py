@@ -72,7 +72,7 @@ from .generalized import (
     undo_loop_shift,
     without_feedthrough,
 )
-from .diagnose import Attempts, advice, failure_message
+from .diagnose import LIGHT_DAMPING, Attempts, advice, failure_message, light_modes
 from .gamma_search import bisect, projection_solutions, regular
 from .lmi_tools import (
     GAMMA_TOLERANCES,
@@ -431,7 +431,19 @@ def riccati_baseline(P: GeneralizedPlant, *, gamma_margin: float = 0.02,
     if violated:
         return RiccatiBaseline(None, None, "Riccati baseline skipped: " + "; ".join(violated),
                                where="skipped")
-    small = P.order <= BASELINE_ORDER
+    # lightly damped modes (ζ < 1e-3): hinfsyn ran 18 minutes in-process on the 8 mm
+    # three-disc rig (order 12, ζ = 3e-5) and never returned on random rotor-like plants
+    # of order 14 (tests/hard_plants.py): only in a child process with a time limit
+    light = light_modes(P.A, count=1)
+    small = P.order <= BASELINE_ORDER and not light
+    if policy == "auto" and light:
+        z, f = light[0]
+        return RiccatiBaseline(
+            None, None, f"Riccati baseline skipped: the plant has a mode with ζ = {z:.2g} "
+                        f"at {f:.4g} Hz (below {LIGHT_DAMPING:g}), where hinfsyn ran for "
+                        f"minutes or never returned (measured: 18 min at order 12); "
+                        f"controller.hinf.baseline: always runs it in a child process with a "
+                        f"{RICCATI_TIMEOUT_S:g} s limit", where="skipped")
     if policy == "auto" and not small:
         return RiccatiBaseline(
             None, None, f"Riccati baseline skipped: the plant has {P.order} states, above "

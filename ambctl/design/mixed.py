@@ -65,7 +65,50 @@ BALANCE_MARGIN = 0.02
 def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: float = 1.2,
            h2_w=None, h2_z=None, gamma_search: str = "lmi",
            progress=None) -> Evaluation:
-    """Mixed H2/H∞ controller of the plant's order.
+    """Mixed H2/H∞ controller of the plant's order; a numerical failure (a solver
+    error, R and S or X and Y not positive definite, no controller rebuilt) says what to
+    change for this plant (``diagnose.advice``).
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The plant (see ``mixed_design``).
+    gamma : float, optional
+        The H∞ bound.
+    gamma_factor : float
+        Factor on the optimal γ (> 1).
+    h2_w, h2_z : sequence of int, optional
+        The H2 channel's w and z indices; all when omitted.
+    gamma_search : str
+        ``lmi`` or ``hamiltonian`` (see ``mixed_design``).
+    progress : callable, optional
+        Called with a short line at each step.
+
+    Returns
+    -------
+    Evaluation
+    """
+    from .diagnose import Attempts, advice, failure_message
+
+    try:
+        return mixed_design(P, gamma=gamma, gamma_factor=gamma_factor, h2_w=h2_w,
+                            h2_z=h2_z, gamma_search=gamma_search, progress=progress)
+    except DesignError as exc:
+        text = str(exc)
+        if "What to change" in text or "no controller can cancel" in text or \
+                "violates" in text or "below the optimal γ" in text:
+            raise           # already actionable, or about the inputs
+        tried = Attempts()
+        tried.add(f"γ search ({gamma_search}) and the mixed SDPs", text)
+        hints = advice(P, method="h2hinf") + [
+            "or design the pure H∞ controller (controller.type: hinf)"]
+        raise DesignError(failure_message("H2/H∞: no controller", tried, hints)) from None
+
+
+def mixed_design(P: GeneralizedPlant, *, gamma: float | None = None,
+                 gamma_factor: float = 1.2, h2_w=None, h2_z=None, gamma_search: str = "lmi",
+                 progress=None) -> Evaluation:
+    """Mixed H2/H∞ controller of the plant's order (``h2hinf`` without the advice).
 
     Parameters
     ----------
@@ -116,8 +159,8 @@ def h2hinf(P: GeneralizedPlant, *, gamma: float | None = None, gamma_factor: flo
     if has_feedthrough(P):
         # the loop shift, as in hinf: K0 for the plant with D22 = 0, whose closed loop is
         # that of P with K = K0 (I + D22 K0)⁻¹; the norms are recomputed on P
-        d0 = h2hinf(without_feedthrough(P), gamma=gamma, gamma_factor=gamma_factor,
-                    h2_w=w2, h2_z=z2, gamma_search=gamma_search, progress=progress)
+        d0 = mixed_design(without_feedthrough(P), gamma=gamma, gamma_factor=gamma_factor,
+                          h2_w=w2, h2_z=z2, gamma_search=gamma_search, progress=progress)
         K = undo_loop_shift(d0.controller, P.D22, what="H2/H∞")
         r0 = d0.design
         return evaluate("h2hinf", "lmi", P, K, gamma_bound=r0.gamma_bound,

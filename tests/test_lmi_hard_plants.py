@@ -212,3 +212,14 @@ def test_the_baseline_skips_lightly_damped_plants():
     ric = riccati_baseline(P, policy="auto")
     assert ric.where == "skipped" and ric.controller is None
     assert "ζ = 3e-05 at 1200 Hz" in ric.note and "baseline: always" in ric.note
+
+
+@pytest.mark.parametrize("name", ["advice", "light_modes", "failure_message",
+                                  "Attempts.add", "Attempts.text"])
+def test_numpydoc_of_the_diagnose_module(name):
+    """As tests/test_docstrings.py, for the new module."""
+    from numpydoc.validate import validate
+
+    errors = [(code, msg) for code, msg in validate(f"ambctl.design.diagnose.{name}")["errors"]
+              if code in {"GL08", "PR01", "PR02", "SS01"}]
+    assert not errors, errors

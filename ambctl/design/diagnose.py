@@ -78,7 +78,8 @@ def _hz(f: float) -> str:
 
 
 def light_modes(A: np.ndarray, *, below: float = LIGHT_DAMPING, count: int = 3) -> list:
-    """The least damped complex poles of A with ζ < ``below``.
+    """The least damped stable complex poles of A, 0 ≤ ζ < ``below`` (unstable ones, ζ < 0,
+    are not lightly damped modes).
 
     Parameters
     ----------
@@ -101,7 +102,7 @@ def light_modes(A: np.ndarray, *, below: float = LIGHT_DAMPING, count: int = 3) 
         if l.imag <= 1e-9 * max(m, 1e-300):            # one of each pair; no real roots
             continue
         zeta = float(-l.real / m)
-        if zeta < below:
+        if 0.0 <= zeta < below:                        # stable, lightly damped
             out.append((zeta, float(m / (2 * np.pi))))
     return sorted(out)[:count]
 

@@ -497,9 +497,11 @@ def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
         X, Y = np.diag(sigma), V
     else:
         raise ValueError(f"fixed must be 'X' or 'Y', not {fixed!r}")
-    # the bound normalised to 1 (``normalise_bound``): the same variables, the LMI's
-    # -γI blocks become -I. Unnormalised, CLARABEL called this SDP unbounded on
-    # rotor-like plants with γ ≈ 1e3 (unscaled currents and 1 V/m sensors)
+    # the bound normalised to 1 (``normalise_bound``): the same variables and controller,
+    # the LMI's -γI blocks become -I, so the data's scale does not grow with γ. On the
+    # unscaled rotor-like plants of tests/hard_plants.py (γ ≈ 1e3) CLARABEL called the
+    # unnormalised SDP unbounded; normalised, it still fails on two of four there (on the
+    # Riccati solutions), and the projection SDP's route builds the controller
     Pn = normalise_bound(P, gamma)
     L1, L2 = split_hinf_lmis(Pn, X, Y, Bh, Ch, Dh, 1.0)
     beta = bound_factor * max(1.0, float(sigma.max()))

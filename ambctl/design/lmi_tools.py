@@ -424,30 +424,6 @@ def free_block(P, X, Y, Bh, Ch, Dh, gamma, form="symmetric"):
     return K - (P.A + P.B2 @ Dh @ P.C2).T
 
 
-def normalise_bound(P, gamma: float):
-    """The plant whose symmetric bounded-real LMI at the bound 1 is that of P at γ.
-
-    B1, D21, C1 and D12 divided by √γ and D11 by γ: the congruence diag(I, I/√γ, I/√γ)
-    on the (ξ, w, z) rows of the LMI of ``hinf_lmi`` (symmetric form) turns its −γI
-    blocks into −I, with the same X, Y, Â, B̂, Ĉ, D̂, so the same controller (A, B2, C2
-    are unchanged) and ‖T_zw‖∞ of P = γ ‖T_zw‖∞ of the normalised plant.
-
-    Parameters
-    ----------
-    P : GeneralizedPlant
-        The plant.
-    gamma : float
-        The bound.
-
-    Returns
-    -------
-    GeneralizedPlant
-    """
-    r = 1.0 / np.sqrt(gamma)
-    return replace(P, B1=P.B1 * r, D21=P.D21 * r, C1=P.C1 * r, D12=P.D12 * r,
-                   D11=P.D11 / gamma)
-
-
 def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
                            bound_factor: float = 10.0, eps: float = 1e-6):
     """H∞ controller at a bound from the change-of-variables LMI, well conditioned.
@@ -497,13 +473,7 @@ def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
         X, Y = np.diag(sigma), V
     else:
         raise ValueError(f"fixed must be 'X' or 'Y', not {fixed!r}")
-    # the bound normalised to 1 (``normalise_bound``): the same variables and controller,
-    # the LMI's -γI blocks become -I, so the data's scale does not grow with γ. On the
-    # unscaled rotor-like plants of tests/hard_plants.py (γ ≈ 1e3) CLARABEL called the
-    # unnormalised SDP unbounded; normalised, it still fails on two of four there (on the
-    # Riccati solutions), and the projection SDP's route builds the controller
-    Pn = normalise_bound(P, gamma)
-    L1, L2 = split_hinf_lmis(Pn, X, Y, Bh, Ch, Dh, 1.0)
+    L1, L2 = split_hinf_lmis(P, X, Y, Bh, Ch, Dh, gamma)
     beta = bound_factor * max(1.0, float(sigma.max()))
     cons = [L1 << -eps * np.eye(L1.shape[0]), L2 << -eps * np.eye(L2.shape[0]),
             V - a * np.diag(1.0 / sigma) >> 0, a >= 1, cp.trace(V) <= beta * n]
@@ -514,5 +484,5 @@ def conditioned_controller(P, gamma, sigma, *, fixed: str = "Y",
           solvers=("CLARABEL",), options=CONDITIONING_OPTIONS)
     Xv = V.value if fixed == "Y" else np.diag(sigma)
     Yv = np.diag(sigma) if fixed == "Y" else V.value
-    Ah = free_block(Pn, Xv, Yv, Bh.value, Ch.value, Dh.value, 1.0)
+    Ah = free_block(P, Xv, Yv, Bh.value, Ch.value, Dh.value, gamma)
     return controller_from_variables(P, Xv, Yv, Ah, Bh.value, Ch.value, Dh.value)

@@ -2,6 +2,7 @@
 
     .venv/bin/python tests/golden/regenerate.py          # rewrite tests/golden/*.json
     .venv/bin/python tests/golden/regenerate.py --check  # compare only, write nothing
+    .venv/bin/python tests/golden/regenerate.py ufu_amb_rig   # only the configs named
 
 For each config, prints every golden quantity's change against the stored file, relative
 to the quantity's scale, beside the tolerance tests/test_configs.py allows
@@ -30,12 +31,20 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true",
                         help="compare with the stored files only; write nothing")
+    parser.add_argument("names", nargs="*", metavar="CONFIG",
+                        help="config names (file stems) to regenerate; default: all")
     args = parser.parse_args()
     from ambctl.config import load
     from ambctl.pipeline import run
 
     moved = False
-    for path in sorted(CONFIGS.glob("*.yaml")):
+    paths = sorted(CONFIGS.glob("*.yaml"))
+    unknown = set(args.names) - {p.stem for p in paths}
+    if unknown:
+        parser.error(f"no such config in {CONFIGS}: {', '.join(sorted(unknown))}")
+    for path in paths:
+        if args.names and path.stem not in args.names:
+            continue
         target = HERE / f"{path.stem}.json"
         new = golden(run(load(path), until="simulate"))
         print(path.stem)

@@ -19,11 +19,15 @@
 #     p0 = mu0 N^2 A i0^2 cos(alpha)/(4 h0^2) = 13.93 N gives k_i = 4 p0/i0 = 55.73 N/A and
 #     k_s = -4 p0/h0 = -1.290e5 N/m, the same formulas as ROSS's MagneticBearingElement
 #     (Schweitzer & Maslen, p. 343).
-#   - Damping: ROSS's shaft elements carry Rayleigh damping alpha = 2.5 1/s (and, in the
-#     complex-controllers variant, beta = 1e-4 s, which gives about 3.5 % at the first
-#     bending mode and 30 % at 1 kHz). The conservative variant is used here: alpha = 2.5
-#     1/s only (rotor_example_amb_general_controllers), about 0.2 % at the first bending
-#     mode. ambctl applies it to the whole structure (ROSS: to the shaft elements).
+#   - Damping: Rayleigh, alpha = 2.5 1/s and beta = 1e-4 s, as ROSS's shaft elements in
+#     this (complex-controllers) variant: zeta = alpha/(2 w) + beta w/2, about 3.4 % at
+#     the first bending mode (102 Hz), 13 % at the second (400 Hz), 31 % at 1 kHz. ambctl
+#     applies it to the whole structure (ROSS: to the shaft elements only). The other
+#     variant in the same file (rotor_example_amb_general_controllers) has alpha only
+#     (0.2 % at 102 Hz, 0.05 % at 400 Hz): with it, in the first attempts, H-infinity
+#     lost the 400 Hz mode already in the continuous loop (spillover) and the default PID
+#     the 770 Hz mode in the sampled loop (the delay): the design below depends on that
+#     damping (see the README recipe).
 #   - Rotor mass 5.94 kg (ROSS); first free-free bending mode 104.2 Hz (ROSS), the FE model
 #     here matches ROSS's frequencies (tests/test_rig_ufu_amb.py,
 #     tests/reference/ross_ufu_amb.json).
@@ -44,7 +48,7 @@
 #     stiffness). At 6000 rpm (tried first) the H-infinity loop's G2.5 unbalance
 #     response was 81 um, at the bending critical.
 # The rig's own controllers in ROSS (PI + lead-lag + notch transfer functions c_13, c_24)
-# are given in ROSS's units (k_amp = k_sense = 1 and gains of 1e-4 A/m) that cannot be
+# are given in ROSS's units (k_amp = k_sense = 1, a gain of order 1e-4) that cannot be
 # mapped to amperes per metre without the thesis, so the PID below is ambctl's tuning rule
 # on the published k_i, k_s, and the main controller is H-infinity from requirements.
 name: ufu_amb_rig

@@ -10,6 +10,8 @@ Only well-defined quantities are stored (STYLE.md §6):
 - state feedback (LQR): the gain, compared relative to max|G|; the costs J and J_sim;
   the closed-loop poles, stored sorted (real part, then imaginary) and compared as a set
   on the scale of the largest pole;
+- the decentralised PID: its order and its gains per axis (kp, ki, kd), each gain
+  compared on the scale of its largest axis;
 - output feedback (H∞, mixed H2/H∞): the controller's order; γ_optimal (the LMI optimum)
   and γ_bound (the bound the controller was built for), to the SDP's accuracy; their
   ratio, which is the back-off step and exact; γ_riccati when the baseline ran; the H2
@@ -64,6 +66,12 @@ def golden(result) -> dict:
         out["reduction_response_error"] = result.reduced.response_error
     out["designs"] = {}
     for kind, ev in result.designs.items():
+        if get(kind).family == OUTPUT_FEEDBACK and not hasattr(ev.design, "gamma_optimal"):
+            # the decentralised PID: its order and its gains per axis (kp, ki, kd), from
+            # the tuning rule's closed forms on the condensed model
+            gains = [[ax.kp, ax.ki, ax.kd] for ax in ev.design.axes]
+            out["designs"][kind] = {"order": ev.controller.order, "pid_gains": gains}
+            continue
         if get(kind).family == OUTPUT_FEEDBACK:   # an output-feedback (H∞) design
             h = ev.design
             d = {"gamma_optimal": h.gamma_optimal, "gamma_bound": h.gamma_bound,
@@ -131,6 +139,16 @@ def compare(new: dict, ref: dict) -> list[tuple[str, float, float]]:
             rows.append((kind, math.inf, 0.0))
             continue
         a, b = designs_new[kind], designs_ref[kind]
+        if "pid_gains" in b:
+            rows.append((f"{kind}.order", 0.0 if a.get("order") == b.get("order")
+                         else math.inf, 0.0))
+            got, want = a.get("pid_gains"), b["pid_gains"]
+            for j, gain in enumerate(("kp", "ki", "kd")):    # each gain on its own scale
+                rows.append((f"{kind}.{gain}",
+                             deviation([g[j] for g in got], [g[j] for g in want])
+                             if got is not None and len(got) == len(want) else math.inf,
+                             GOLDEN_REL))
+            continue
         if "gamma_optimal" in b:
             rows.append((f"{kind}.order", 0.0 if a.get("order") == b.get("order")
                          else math.inf, 0.0))

@@ -36,6 +36,8 @@ def test_shipped_config_runs_and_matches_golden(path):
         if get(kind).family != OUTPUT_FEEDBACK:
             continue
         d = ev.design
+        if not hasattr(d, "gamma_optimal"):      # the decentralised PID: no γ to check
+            continue
         # a rebuilt controller's achieved norms depend on the solver path: they are
         # checked against their bounds, not against stored values. No controller beats
         # the optimum, which the SDP's γ overestimates by at most SDP_GAMMA_REL

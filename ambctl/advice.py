@@ -119,7 +119,7 @@ def current_warning(cfg) -> str:
         The warning (starting with ``WARNING``), or "".
     """
     from .design.scaling import scaling_mode
-    from .model.magnets import pair_coefficients
+    from .model.rotor import bearing_coefficients
 
     w = cfg.weights
     amax = getattr(w, "max_current_a", None) if w is not None else None
@@ -129,10 +129,7 @@ def current_warning(cfg) -> str:
     for b in cfg.rotor.bearings:
         if b.bias is None:
             continue
-        k_i, k_s = pair_coefficients(force=b.bias.force, gap=b.bias.gap,
-                                     current=b.bias.current)
-        k_i = b.k_i if b.k_i is not None else k_i
-        k_s = b.k_s if b.k_s is not None else k_s
+        k_i, k_s = bearing_coefficients(b)
         need.append((abs(k_s) * b.bias.gap / k_i, b.name, k_i, k_s, b.bias.gap))
     if not need:
         return ""

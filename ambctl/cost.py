@@ -28,8 +28,9 @@ from .linalg import is_stable, stability_margin
 from .loop import ClosedLoop, close
 from .types import Check, Controller, Cost, Evaluation, Plant, Weights
 
-__all__ = ["RICCATI_TOLERANCE", "cost_weight", "evaluate", "full_model_check", "is_stable",
-           "observability_lyap", "quadratic_cost", "stability_margin", "with_cost"]
+__all__ = ["RICCATI_TOLERANCE", "cost_weight", "evaluate", "full_loop_poles", "full_model_check",
+           "is_stable", "observability_lyap", "quadratic_cost", "stability_margin",
+           "with_cost"]
 
 #: relative Riccati residual above which a design is reported as failed (a wrong gain
 #: leaves O(1); ill-conditioned rotor models reach about 1e-8 here)
@@ -200,13 +201,14 @@ def full_model_check(controller: Controller, full: Plant,
     -------
     Check
         ``full_model_stable``, with the largest real part and the smallest damping ratio
-        of the full closed loop's poles; when it fails, which mode is unstable: its
+        of the full closed loop's poles (``full_loop_poles``: from the half-size problem
+        of an isotropic loop); when it fails, which mode is unstable: its
         frequency, whirl and the station (node position [m], and the device there) where
         the plant part of its eigenvector is largest (``ambctl.loop_modes``), and the
         advice.
     """
     A = close(controller, full, projection=projection).A
-    poles = np.linalg.eigvals(A)
+    poles, turn = full_loop_poles(A, full, offset=controller.order)
     mag = np.abs(poles)
     zeta = np.where(mag > 0, -poles.real / np.where(mag > 0, mag, 1.0), 1.0)
     stable = is_stable(poles)
@@ -217,7 +219,8 @@ def full_model_check(controller: Controller, full: Plant,
         from .loop_modes import instability_text, rotor_states, spectrum
 
         states = rotor_states(full, rotor)
-        spec = spectrum(A, states, offset=controller.order)
+        spec = spectrum(A, states, offset=controller.order, isotropic=turn is not None,
+                        turn=turn)
         text = instability_text(spec, states)
         if text:
             detail += f"; {text}"
@@ -226,3 +229,34 @@ def full_model_check(controller: Controller, full: Plant,
             if extra:
                 detail += f"; {extra}"
     return Check("full_model_stable", stable, detail)
+
+
+def full_loop_poles(A: np.ndarray, full: Plant, *, offset: int):
+    """The poles of a loop closed on the full model, from the half-size problem when the
+    loop is isotropic (``ambctl.loop_modes.QuarterTurn``), else by ``numpy.linalg.eigvals``.
+
+    Parameters
+    ----------
+    A : (N, N) ndarray
+        The closed loop [1/s], the plant state x = [q; q'] from ``offset`` on
+        (``ambctl.loop.close``: after the controller's states).
+    full : Plant
+        The full rotor plant (its DOF names say which states the quarter turn pairs; a
+        plant that is not a rotor's, or a planar one, takes the general path).
+    offset : int
+        Index of x in the loop's state (the controller's order).
+
+    Returns
+    -------
+    tuple of (N,) ndarray and QuarterTurn or None
+        The poles [rad/s] (in no particular order), and the quarter turn with which A
+        commutes to ``loop_modes.ISOTROPY_TOL`` ‖A‖_F (None: the general path was taken).
+    """
+    from .loop_modes import quarter_turn, rotor_states, split_eigvals
+
+    states = rotor_states(full)
+    turn = (quarter_turn(A, states.dofs, offset=offset)
+            if states is not None and not states.planar else None)
+    if turn is None:
+        return np.linalg.eigvals(A), None
+    return split_eigvals(A, turn), turn

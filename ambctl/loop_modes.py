@@ -575,6 +575,41 @@ def _split_eig(A: np.ndarray, turn: QuarterTurn) -> tuple[np.ndarray, np.ndarray
     return np.concatenate([lam, lam.conj()]), np.hstack([V, V.conj()])
 
 
+def split_eigvals(A: np.ndarray, turn: QuarterTurn) -> np.ndarray:
+    """The eigenvalues of a loop that commutes with a quarter turn, from the problem of
+    half its size, without eigenvectors.
+
+    The half problem is C = U^H A U (``QuarterTurn.compress``); A's eigenvalues are C's
+    and their conjugates. When the two planes are uncoupled as well (an isotropic rotor
+    at standstill under a controller that does not couple x and y), C is real up to
+    rounding: where ‖Im C‖_F <= N eps ‖A‖_F (the backward error of an eigenvalue solver
+    on A itself), Re C is solved as a real problem (about a quarter of the complex one's
+    work), and each of its eigenvalues is A's twice (once per plane).
+
+    Parameters
+    ----------
+    A : (N, N) ndarray
+        The loop matrix, continuous [1/s] or per sample; it must commute with ``turn``
+        (``quarter_turn`` checked it).
+    turn : QuarterTurn
+        The quarter turn.
+
+    Returns
+    -------
+    (N,) ndarray of complex
+        The eigenvalues, in no particular order (the half problem's, then their
+        conjugates, or Re C's twice).
+    """
+    A = np.asarray(A, dtype=float)
+    C = turn.compress(A)
+    bound = A.shape[0] * np.finfo(float).eps * float(np.linalg.norm(A))
+    if float(np.linalg.norm(C.imag)) <= bound:
+        lam = np.linalg.eigvals(np.ascontiguousarray(C.real)).astype(complex)
+        return np.concatenate([lam, lam])
+    lam = np.linalg.eigvals(C)
+    return np.concatenate([lam, lam.conj()])
+
+
 def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
              dt: float | None = None, isotropic: bool = False,
              turn: QuarterTurn | None = None) -> LoopSpectrum:

@@ -4,8 +4,9 @@
   failures, wall time and full summary), appended, flushed and fsync'ed as each point
   finishes. It is what a re-run reads: a point whose id is in it is finished and skipped;
   a last line cut off by a kill is dropped.
-- ``sweep.csv``: one row per finished point, appended the same way while the sweep runs
-  (in the order the points finish); at the end both files are rewritten in the grid's
+- ``sweep.csv``: one row per finished point, appended and flushed (not fsync'ed: a
+  re-run rewrites it from ``sweep.jsonl``) while the sweep runs (in the order the points
+  finish); at the end both files are rewritten in the grid's
   order (``point`` column), each atomically (a temporary file renamed over it), so the
   same sweep gives the same files whatever the number of workers (apart from wall
   times).
@@ -253,8 +254,8 @@ class SweepDir:
         write_atomic(self.folder / CSV, _csv_text(rows).encode())
 
     def add(self, record: dict) -> None:
-        """Record a finished point: one line appended to each file, flushed and
-        fsync'ed.
+        """Record a finished point: one line appended to each file, both flushed and
+        the JSONL fsync'ed (the CSV is rebuilt from it when a sweep resumes).
 
         Parameters
         ----------
@@ -268,7 +269,8 @@ class SweepDir:
                                        self.columns)]))
         for fh in (self._jsonl, self._csv):
             fh.flush()
-            os.fsync(fh.fileno())
+        # only the JSONL is what a re-run reads (and rebuilds the CSV from): one fsync
+        os.fsync(self._jsonl.fileno())
 
     def finish(self, extra: dict[str, bytes], manifest: dict,
                point_dirs: typing.Sequence[str]) -> list[str]:

@@ -12,8 +12,9 @@ reconstruction (``configs/houlston_example2.yaml``: 320-state FE rotor, Guyan-re
 
 The sweep runs each point through the design stage (``last_stage="design"``: config
 validation, the design-input checks, ``lqr_rate``, its exact cost and checks, the
-full-model check), sharing the model and the reduction (``pipeline.prepare``). Reported:
-points per second of each, the ratios against the issue's goals (>= 3x (a) on one
+full-model check: on this isotropic rotor at standstill the poles of the real half-size
+problem, ``cost.full_loop_poles``), sharing the model and the reduction
+(``pipeline.prepare``). Reported: points per second of each, the ratios against the issue's goals (>= 3x (a) on one
 worker, within 2x of (b), >= 1.8x from 1 to 2 workers), wall times, medians of
 ``--repeat`` interleaved rounds, and J of one point from all three (they must agree to
 1e-5, else exit 1: the floor's plain scipy solves, without ambctl's diagonal balancing,
@@ -183,7 +184,9 @@ def main() -> None:
                   "scaling_two_over_one": 1.8},
         "J_check": check, "J_agreement": agree,
         "note": "ambctl: run_sweep to the design stage (validation, checks, lqr_rate, "
-                "exact cost, full-model check), the model and reduction shared; (a) "
+                "exact cost, full-model check: the isotropic loop's poles from its "
+                "half-size problem, real at standstill), the model and reduction "
+                "shared; (a) "
                 "rebuilds and reduces per point, python-control lqr + lyap; (b) scipy "
                 "care + lyapunov on precomputed matrices. Throughputs include each "
                 "sweep's start (plan, shared stages, pool start)."}

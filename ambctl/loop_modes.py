@@ -582,9 +582,11 @@ def split_eigvals(A: np.ndarray, turn: QuarterTurn) -> np.ndarray:
     The half problem is C = U^H A U (``QuarterTurn.compress``); A's eigenvalues are C's
     and their conjugates. When the two planes are uncoupled as well (an isotropic rotor
     at standstill under a controller that does not couple x and y), C is real up to
-    rounding: where ‖Im C‖_F <= N eps ‖A‖_F (the backward error of an eigenvalue solver
-    on A itself), Re C is solved as a real problem (about a quarter of the complex one's
-    work), and each of its eigenvalues is A's twice (once per plane).
+    rounding: where ‖D⁻¹ (Im C) D‖_F <= N eps ‖D⁻¹ (Re C) D‖_F, D the diagonal scaling
+    that balances Re C (``scipy.linalg.matrix_balance``, as the eigenvalue solver does:
+    the bound is the order of the solver's own backward error there), Re C is solved as a
+    real problem (about a quarter of the complex one's work), and each of its eigenvalues
+    is A's twice (once per plane).
 
     Parameters
     ----------
@@ -600,12 +602,21 @@ def split_eigvals(A: np.ndarray, turn: QuarterTurn) -> np.ndarray:
         The eigenvalues, in no particular order (the half problem's, then their
         conjugates, or Re C's twice).
     """
+    import scipy.linalg as sla
+
     A = np.asarray(A, dtype=float)
     C = turn.compress(A)
-    bound = A.shape[0] * np.finfo(float).eps * float(np.linalg.norm(A))
-    if float(np.linalg.norm(C.imag)) <= bound:
-        lam = np.linalg.eigvals(np.ascontiguousarray(C.real)).astype(complex)
-        return np.concatenate([lam, lam])
+    R = np.ascontiguousarray(C.real)
+    if R.size:
+        # on the diagonal scaling D the solver balances Re C with (a similarity): the
+        # imaginary part must be below its backward error there, entry by entry
+        Rb, d = sla.matrix_balance(R, permute=False, separate=True)
+        d = d[0]
+        Ib = C.imag * (d[None, :] / d[:, None])
+        if float(np.linalg.norm(Ib)) <= A.shape[0] * np.finfo(float).eps * float(
+                np.linalg.norm(Rb)):
+            lam = np.linalg.eigvals(R).astype(complex)
+            return np.concatenate([lam, lam])
     lam = np.linalg.eigvals(C)
     return np.concatenate([lam, lam.conj()])
 

@@ -38,14 +38,24 @@ EPS = np.finfo(float).eps
 def _design(*overrides):
     cfg = ambctl.load(HOULSTON, ["controller.compare=[]", "output.plots=false",
                                  *overrides])
-    fields = prepare(cfg, until="design", stages=("model", "reduce"), figures=False).fields
-    res = ambctl.run(cfg, until="design")
-    return res.main.controller, fields["full_plant"], fields["projection"], fields["rotor"]
+    with threadpool_limits(limits=1, user_api="blas"):   # small dense problems: no
+        prep = prepare(cfg, until="design", stages=("model", "reduce"),  # thread churn
+                       figures=False)
+        res = ambctl.run(cfg, until="design", prepared=prep)
+    f = prep.fields
+    return res.main.controller, f["full_plant"], f["projection"], f["rotor"]
 
 
 @pytest.fixture(scope="module")
 def standstill():
     return _design()
+
+
+@pytest.fixture(scope="module")
+def creeping():
+    # 1 rpm: a gyroscopic coupling of the planes far below ‖A‖ eps N (A is badly scaled)
+    # but not below the rounding of the balanced matrix: still the complex half
+    return _design("rotor.speed_rpm=1")
 
 
 @pytest.fixture(scope="module")
@@ -65,11 +75,11 @@ def _matched(a, b):
     return d[i, j]
 
 
-@pytest.mark.parametrize("case", ["standstill", "spinning"])
+@pytest.mark.parametrize("case", ["standstill", "creeping", "spinning"])
 def test_split_poles_are_the_full_loops_to_a_backward_error(case, request):
     K, full, P, _ = request.getfixturevalue(case)
-    with threadpool_limits(limits=1, user_api="blas"):   # small dense problems: no
-        _backward_error_case(K, full, P)                  # thread churn on a busy machine
+    with threadpool_limits(limits=1, user_api="blas"):
+        _backward_error_case(K, full, P)
 
 
 def _backward_error_case(K, full, P):
@@ -103,15 +113,20 @@ def _backward_error_case(K, full, P):
     assert abs(zeta(lam) - zeta(general)) <= 2 * tol / abs(general[i])
 
 
-def test_standstill_uses_the_real_half_and_spinning_the_complex_one(standstill, spinning):
-    # at standstill the planes are uncoupled: U^H A U is real to rounding
-    for (K, full, P, _), real in ((standstill, True), (spinning, False)):
+def test_standstill_uses_the_real_half_and_spinning_the_complex_one(standstill, creeping,
+                                                                    spinning, monkeypatch):
+    # at standstill the planes are uncoupled: U^H A U is real to rounding (the real half
+    # is solved); at 1 rpm and 20 000 rpm it is not (the complex half)
+    seen = []
+    eigvals = np.linalg.eigvals
+    monkeypatch.setattr(np.linalg, "eigvals",
+                        lambda M: seen.append(np.iscomplexobj(M)) or eigvals(M))
+    for (K, full, P, _), complex_half in ((standstill, False), (creeping, True),
+                                          (spinning, True)):
         A = close(K, full, projection=P).A
-        turn = loop_modes.quarter_turn(A, loop_modes.rotor_states(full).dofs,
-                                       offset=K.order)
-        C = turn.compress(A)
-        small = np.linalg.norm(C.imag) <= A.shape[0] * EPS * np.linalg.norm(A)
-        assert small == real
+        seen.clear()
+        full_loop_poles(A, full, offset=K.order)
+        assert seen == [complex_half]
 
 
 @pytest.mark.parametrize("case", ["standstill", "spinning"])

@@ -14,8 +14,9 @@ The sweep runs each point through the design stage (``last_stage="design"``: con
 validation, the design-input checks, ``lqr_rate``, its exact cost and checks, the
 full-model check: on this isotropic rotor at standstill the poles of the real half-size
 problem, ``cost.full_loop_poles``), sharing the model and the reduction
-(``pipeline.prepare``). Reported: points per second of each, the ratios against the issue's goals (>= 3x (a) on one
-worker, within 2x of (b), >= 1.8x from 1 to 2 workers), wall times, medians of
+(``pipeline.prepare``). Reported: points per second of each, the ratios against the
+issue's goals (>= 3x (a) on one worker, within 2x of (b), >= 1.8x from 1 to 2 workers),
+wall times, medians of
 ``--repeat`` interleaved rounds, and J of one point from all three (they must agree to
 1e-5, else exit 1: the floor's plain scipy solves, without ambctl's diagonal balancing,
 agree to about 1e-6 on this plant, whose states differ in scale by 10^10). BLAS on one thread (run through benchmarks/pinned.py by default).

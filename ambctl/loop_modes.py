@@ -575,6 +575,52 @@ def _split_eig(A: np.ndarray, turn: QuarterTurn) -> tuple[np.ndarray, np.ndarray
     return np.concatenate([lam, lam.conj()]), np.hstack([V, V.conj()])
 
 
+def split_eigvals(A: np.ndarray, turn: QuarterTurn) -> np.ndarray:
+    """The eigenvalues of a loop that commutes with a quarter turn, from the problem of
+    half its size, without eigenvectors.
+
+    The half problem is C = U^H A U (``QuarterTurn.compress``); A's eigenvalues are C's
+    and their conjugates. When the two planes are uncoupled as well (an isotropic rotor
+    at standstill under a controller that does not couple x and y), C is real up to
+    rounding: where ‖D⁻¹ (Im C) D‖_F <= N eps ‖D⁻¹ (Re C) D‖_F, D the diagonal scaling
+    that balances Re C (``scipy.linalg.matrix_balance``, as the eigenvalue solver does:
+    the bound is the order of the solver's own backward error there), Re C is solved as a
+    real problem (about a quarter of the complex one's work), and each of its eigenvalues
+    is A's twice (once per plane).
+
+    Parameters
+    ----------
+    A : (N, N) ndarray
+        The loop matrix, continuous [1/s] or per sample; it must commute with ``turn``
+        (``quarter_turn`` checked it).
+    turn : QuarterTurn
+        The quarter turn.
+
+    Returns
+    -------
+    (N,) ndarray of complex
+        The eigenvalues, in no particular order (the half problem's, then their
+        conjugates, or Re C's twice).
+    """
+    import scipy.linalg as sla
+
+    A = np.asarray(A, dtype=float)
+    C = turn.compress(A)
+    R = np.ascontiguousarray(C.real)
+    if R.size:
+        # on the diagonal scaling D the solver balances Re C with (a similarity): the
+        # imaginary part must be below its backward error there, entry by entry
+        Rb, d = sla.matrix_balance(R, permute=False, separate=True)
+        d = d[0]
+        Ib = C.imag * (d[None, :] / d[:, None])
+        if float(np.linalg.norm(Ib)) <= A.shape[0] * np.finfo(float).eps * float(
+                np.linalg.norm(Rb)):
+            lam = np.linalg.eigvals(R).astype(complex)
+            return np.concatenate([lam, lam])
+    lam = np.linalg.eigvals(C)
+    return np.concatenate([lam, lam.conj()])
+
+
 def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
              dt: float | None = None, isotropic: bool = False,
              turn: QuarterTurn | None = None) -> LoopSpectrum:

@@ -98,7 +98,7 @@ from scipy.signal import lfilter
 from ..errors import AmbctlError, SimulationError
 from ..types import Disturbance, _freeze
 from .amplifier import (AmplifierLimits, amplifier_limits, amplifier_step, least_allowance,
-                        passes_from, stack_limits, voltage_demands)
+                        passes, passes_from, stack_limits, voltage_demands)
 from .contact import (CHECK_POINTS, ContactRecord, _Modes, _Record, check_contacts,
                       _contact_stretch, _first_contact, substeps_for)
 
@@ -999,20 +999,28 @@ def _walk(md: ModalForm, zeta, N1: int, u_noise, lims, u_prev):
             continue
         L = min(B, N1 - k)
         scaled = md.command * zeta
-        u = _free_commands(md, scaled, L)
+        if idx and free is None and bound.holds(scaled, k):
+            free = k                       # no limit acts after k: check k alone
+        # at the start and after a window a limit often acts within a few samples:
+        # those are tried one by one first, on their own PROBE commands, and the
+        # stretch's commands are computed only once they have passed
+        short = bool(idx) and free is None and probe and L > PROBE
+        u = _free_commands(md, scaled, PROBE if short else L)
         if u_noise is not None:
-            u += u_noise[:, k:k + L]
+            u += u_noise[:, k:k + u.shape[1]]
         if not idx:
             j = L
         else:
-            if free is None and bound.holds(scaled, k):
-                free = k                   # no limit acts after k: check k alone
             if free is None:
-                # at the start and after a window a limit often acts within a few
-                # samples: those are tried one by one first, then the rest at once
                 j0 = 0
-                if probe and L > PROBE:
+                if short:
                     j0 = _passing_prefix(limits, allowances, prev, idx, u, PROBE)
+                    if j0 == PROBE:        # the probe passed: the whole stretch
+                        whole = _free_commands(md, scaled, L)
+                        if u_noise is not None:
+                            whole += u_noise[:, k:k + L]
+                        whole[:, :PROBE] = u   # the commands the probe tested
+                        u = whole
                 if j0 == PROBE and bound.holds(md.command * (zeta * P[PROBE]), k + PROBE):
                     # the probe passed and from its end on no limit acts: only the
                     # change at its end is left to check
@@ -1083,7 +1091,15 @@ def _free_commands(md: ModalForm, scaled, L: int) -> np.ndarray:
     return _real_stack(scaled).T @ md.powers[:L].view(float).T
 
 
-def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, slew, k):
+def _quiet(row, previous: float, limit: float, allow: float) -> bool:
+    """Whether a run of commands passes the sufficient test (``least_allowance``) from
+    ``previous``: every |command| within the limit, every change within ``allow``."""
+    return bool(np.abs(row).max() <= limit and abs(row[0] - previous) <= allow
+                and (row.size < 2 or np.abs(np.diff(row)).max() <= allow))
+
+
+def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, slew, k,
+                 *, every_channel: bool = False):
     """Step the amplifiers sample by sample over a window of free commands (m, W).
 
     Each δ = u - u_cmd of a limited sample adds its response to the commands that follow,
@@ -1099,6 +1115,14 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
     (``amplifier.amplifier_step``) is written out here with the same operations in the
     same order, so that it lets through exactly what ``amplifier_step`` does.
 
+    Only the limited channels whose free commands over the window fail the sufficient
+    test (``_quiet``) are stepped (unless ``every_channel``); the axpys correct every
+    channel's commands, and once the loop has ended the others' corrected commands are
+    checked in one vectorised test (the sufficient one, then ``amplifier.passes``, which
+    agrees with ``amplifier_step`` bit for bit). Where one of them would not pass, the
+    window is stepped again on every limited channel, from the same free commands; so
+    the result is the one stepping every channel gives.
+
     Returns
     -------
     tuple of (int, bool, (n, m) ndarray)
@@ -1106,6 +1130,12 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
         inputs without a limit and where the amplifiers passed the command).
     """
     m, W = commands.shape
+    quiet = [] if every_channel else [
+        c for c, (i, lim, a) in enumerate(zip(idx, limits, least))
+        if _quiet(commands[i], prev[i], lim.limit, float(a))]
+    if len(quiet) == len(idx):             # nothing would be stepped: step them all
+        quiet = []
+    saved = list(prev) if quiet else None
     cmd = np.array(commands.T, order="C")  # (W, m), corrected as the δ's come
     flat = cmd.reshape(-1)                 # a view: daxpy writes into cmd
     read = flat.data                       # ... and this reads it as Python floats
@@ -1113,8 +1143,12 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
     append = clips.append
     calm, n = 0, W
     channels = [(i, lim.limit, float(a), lim.reach, lim.rho, 1.0 + lim.rho, h)
-                for i, lim, a, h in zip(idx, limits, least, markov)]
-    for t in range(W):
+                for c, (i, lim, a, h) in enumerate(zip(idx, limits, least, markov))
+                if c not in quiet]
+    if len(channels) == 1:                 # one channel stepped: its own loop
+        n = _step_one(channels[0], read, flat, m, W, prev, append)
+        calm = RESTART_SPAN if n < W else _calm_at_end(clips, W)
+    for t in range(W if len(channels) > 1 else 0):
         base = t * m
         limited = False
         for i, limit, allow, reach, rho, rho1, h in channels:
@@ -1152,6 +1186,15 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
                 n = t + 1
                 break
     del read
+    for c in quiet:                        # the channels not stepped, corrected
+        i, lim = idx[c], limits[c]
+        row = cmd[:n, i]
+        if not (_quiet(row, saved[i], lim.limit, float(least[c]))
+                or passes(lim, saved[i], row).all()):
+            prev[:] = saved                # one would not pass: step every channel
+            return _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp,
+                                cur, slew, k, every_channel=True)
+        prev[i] = float(row[-1])
     ucmd[:, k:k + n] = cmd[:n].T
     uapp[:, k:k + n] = cmd[:n].T
     delta = np.zeros((n, m))
@@ -1166,6 +1209,57 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
             delta[t, i] = d
             cur[i, k + t], slew[i, k + t] = clipped, slewed
     return n, calm >= RESTART_SPAN, delta
+
+
+def _calm_at_end(clips, W: int) -> int:
+    """Samples in a row without a limit at the end of a window of W (``clips`` in order)."""
+    return W if not clips else W - 1 - clips[-1][0]
+
+
+def _step_one(channel, read, flat, m: int, W: int, prev, append) -> int:
+    """``_step_window``'s loop for one stepped channel: the same operations on the same
+    numbers, without the loop over channels. Returns the samples stepped."""
+    i, limit, allow, reach, rho, rho1, h = channel
+    p = prev[i]
+    calm = 0
+    for t in range(W):
+        x = read[t * m + i]
+        if -limit <= x <= limit and -allow <= x - p <= allow:
+            p = x                          # the sufficient test (``least_allowance``)
+            calm += 1
+            if calm >= RESTART_SPAN:
+                prev[i] = p
+                return t + 1
+            continue
+        # amplifier_step(lim, p, x), operation by operation
+        c = x
+        clipped = abs(c) > limit
+        if clipped:
+            c = limit if c > 0 else -limit
+        d = c - p
+        slewed = False
+        if d != 0.0:
+            sign = 1.0 if d > 0 else -1.0
+            ap = abs(p)
+            q = sign * p
+            first = reach - rho * ap
+            step = first if abs(q + first) <= ap else (reach - rho * q) / rho1
+            if abs(d) > step:
+                c = p + sign * step
+                slewed = True
+        p = c
+        if clipped or slewed:
+            append((t, i, c, c - x, clipped, slewed))
+            if t + 1 < W:                  # cmd[t + 1:] += (c - x) h[:W - t - 1]
+                daxpy(h, flat, (W - t - 1) * m, c - x, 0, 1, t * m + m, 1)
+            calm = 0
+        else:
+            calm += 1
+            if calm >= RESTART_SPAN:
+                prev[i] = p
+                return t + 1
+    prev[i] = p
+    return W
 
 
 def _window(md: ModalForm, zeta, delta, n: int):

@@ -1111,9 +1111,11 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
     inputs of the limited channels at the last sample, the only ones the walk reads).
 
     The per-sample work is plain Python floats: the commands are read through a
-    memoryview of the (W, m) array the axpys correct, and the amplifier
+    memoryview of the (W, m) array the axpys correct, the amplifier
     (``amplifier.amplifier_step``) is written out here with the same operations in the
-    same order, so that it lets through exactly what ``amplifier_step`` does.
+    same order, so that it lets through exactly what ``amplifier_step`` does, and where
+    a limit acts its applied input, δ and flags are written through memoryviews into
+    (W, m) arrays (no Python object per limited sample).
 
     Only the limited channels whose free commands over the window fail the sufficient
     test (``_quiet``) are stepped (unless ``every_channel``); the axpys correct every
@@ -1139,16 +1141,41 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
     cmd = np.array(commands.T, order="C")  # (W, m), corrected as the δ's come
     flat = cmd.reshape(-1)                 # a view: daxpy writes into cmd
     read = flat.data                       # ... and this reads it as Python floats
-    clips = []
-    append = clips.append
-    calm, n = 0, W
+    applied = np.empty((W, m))             # where a limit acted: the applied input,
+    delta = np.zeros((W, m))               # δ = applied - command, and the flags
+    flags = np.zeros((W, m), np.int8)      # (1 clipped, 2 slew-limited)
+    out = (applied.reshape(-1).data, delta.reshape(-1).data, flags.reshape(-1).data)
     channels = [(i, lim.limit, float(a), lim.reach, lim.rho, 1.0 + lim.rho, h)
                 for c, (i, lim, a, h) in enumerate(zip(idx, limits, least, markov))
                 if c not in quiet]
     if len(channels) == 1:                 # one channel stepped: its own loop
-        n = _step_one(channels[0], read, flat, m, W, prev, append)
-        calm = RESTART_SPAN if n < W else _calm_at_end(clips, W)
-    for t in range(W if len(channels) > 1 else 0):
+        n, calm = _step_one(channels[0], read, flat, m, W, prev, out)
+    else:
+        n, calm = _step_all(channels, read, flat, m, W, prev, out)
+    del read, out
+    for c in quiet:                        # the channels not stepped, corrected
+        i, lim = idx[c], limits[c]
+        row = cmd[:n, i]
+        if not (_quiet(row, saved[i], lim.limit, float(least[c]))
+                or passes(lim, saved[i], row).all()):
+            prev[:] = saved                # one would not pass: step every channel
+            return _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp,
+                                cur, slew, k, every_channel=True)
+        prev[i] = float(row[-1])
+    flags = flags[:n]
+    ucmd[:, k:k + n] = cmd[:n].T
+    uapp[:, k:k + n] = np.where(flags != 0, applied[:n], cmd[:n]).T
+    cur[:, k:k + n] = (flags & 1).T != 0
+    slew[:, k:k + n] = (flags & 2).T != 0
+    return n, calm >= RESTART_SPAN, delta[:n]
+
+
+def _step_all(channels, read, flat, m: int, W: int, prev, out):
+    """``_step_window``'s loop over several stepped channels. Returns the samples stepped
+    and the samples in a row at their end that no limit acted on."""
+    app, dl, fl = out
+    calm = 0
+    for t in range(W):
         base = t * m
         limited = False
         for i, limit, allow, reach, rho, rho1, h in channels:
@@ -1174,7 +1201,8 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
                     slewed = True
             prev[i] = c
             if clipped or slewed:
-                append((t, i, c, c - x, clipped, slewed))
+                j = base + i
+                app[j], dl[j], fl[j] = c, c - x, clipped + 2 * slewed
                 if t + 1 < W:              # cmd[t + 1:] += (c - x) h[:W - t - 1]
                     daxpy(h, flat, (W - t - 1) * m, c - x, 0, 1, base + m, 1)
                 limited = True
@@ -1183,42 +1211,14 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
         else:
             calm += 1
             if calm >= RESTART_SPAN:
-                n = t + 1
-                break
-    del read
-    for c in quiet:                        # the channels not stepped, corrected
-        i, lim = idx[c], limits[c]
-        row = cmd[:n, i]
-        if not (_quiet(row, saved[i], lim.limit, float(least[c]))
-                or passes(lim, saved[i], row).all()):
-            prev[:] = saved                # one would not pass: step every channel
-            return _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp,
-                                cur, slew, k, every_channel=True)
-        prev[i] = float(row[-1])
-    ucmd[:, k:k + n] = cmd[:n].T
-    uapp[:, k:k + n] = cmd[:n].T
-    delta = np.zeros((n, m))
-    if len(clips) > 16:
-        t, i, a, d, clipped, slewed = (np.array(v) for v in zip(*clips))
-        uapp[i, k + t] = a
-        delta[t, i] = d
-        cur[i, k + t], slew[i, k + t] = clipped, slewed
-    else:                                  # a few: item by item is cheaper
-        for t, i, a, d, clipped, slewed in clips:
-            uapp[i, k + t] = a
-            delta[t, i] = d
-            cur[i, k + t], slew[i, k + t] = clipped, slewed
-    return n, calm >= RESTART_SPAN, delta
+                return t + 1, calm
+    return W, calm
 
 
-def _calm_at_end(clips, W: int) -> int:
-    """Samples in a row without a limit at the end of a window of W (``clips`` in order)."""
-    return W if not clips else W - 1 - clips[-1][0]
-
-
-def _step_one(channel, read, flat, m: int, W: int, prev, append) -> int:
-    """``_step_window``'s loop for one stepped channel: the same operations on the same
-    numbers, without the loop over channels. Returns the samples stepped."""
+def _step_one(channel, read, flat, m: int, W: int, prev, out):
+    """``_step_all`` for one stepped channel: the same operations on the same numbers,
+    without the loop over the channels."""
+    app, dl, fl = out
     i, limit, allow, reach, rho, rho1, h = channel
     p = prev[i]
     calm = 0
@@ -1229,7 +1229,7 @@ def _step_one(channel, read, flat, m: int, W: int, prev, append) -> int:
             calm += 1
             if calm >= RESTART_SPAN:
                 prev[i] = p
-                return t + 1
+                return t + 1, calm
             continue
         # amplifier_step(lim, p, x), operation by operation
         c = x
@@ -1249,17 +1249,18 @@ def _step_one(channel, read, flat, m: int, W: int, prev, append) -> int:
                 slewed = True
         p = c
         if clipped or slewed:
-            append((t, i, c, c - x, clipped, slewed))
+            j = t * m + i
+            app[j], dl[j], fl[j] = c, c - x, clipped + 2 * slewed
             if t + 1 < W:                  # cmd[t + 1:] += (c - x) h[:W - t - 1]
-                daxpy(h, flat, (W - t - 1) * m, c - x, 0, 1, t * m + m, 1)
+                daxpy(h, flat, (W - t - 1) * m, c - x, 0, 1, j - i + m, 1)
             calm = 0
         else:
             calm += 1
             if calm >= RESTART_SPAN:
                 prev[i] = p
-                return t + 1
+                return t + 1, calm
     prev[i] = p
-    return W
+    return W, calm
 
 
 def _window(md: ModalForm, zeta, delta, n: int):
@@ -1293,16 +1294,20 @@ def _window(md: ModalForm, zeta, delta, n: int):
             ends = part
         else:
             ends += part
-    starts = np.empty((nb, nh), complex)
-    starts[0] = zeta
-    if ends is None:
-        for s in range(nb - 1):
-            np.multiply(starts[s], P[b], out=starts[s + 1])
+    if ends is None:                       # the free response: μ^(s b) ζ[0]
+        starts = P[0:nb * b:b] * zeta
     else:
-        ends = ends.view(complex)
-        for s in range(nb - 1):
-            np.multiply(starts[s], P[b], out=starts[s + 1])
-            starts[s + 1] += ends[s]
+        # starts[s + 1] = μ^b starts[s] + ends[s] as a scan (Hillis and Steele): with
+        # starts[0] = ζ[0] and starts[s] = ends[s - 1], after the steps d = 1, 2, 4, ...
+        # (starts[s] += μ^(d b) starts[s - d], from the values before the step) each
+        # starts[s] is Σ_j μ^((s - j) b) of them: log2(nb) products, not nb
+        starts = np.empty((nb, nh), complex)
+        starts[0] = zeta
+        starts[1:] = ends.view(complex)[:nb - 1]
+        d = 1
+        while d < nb:
+            starts[d:] += P[d * b] * starts[:-d]
+            d *= 2
     starts[np.abs(starts) < SUBNORMAL_GUARD] = 0.0
     return starts, deltas
 

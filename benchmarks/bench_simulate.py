@@ -31,23 +31,29 @@ as "setup": ours is ``sampled_system`` (the ZOH matrix exponential, one eigen-
 decomposition giving the poles and the modal form, its inverse and condition number);
 the references' is what they need, the matrix exponential and A_cl
 (``zoh_plant`` + ``loop_matrix``, no poles). "total" = setup + run. BLAS pinned to one
-thread (threadpoolctl); all runs of a system interleaved, REPEAT rounds, each timed call
-right after an untimed one of the same function (warm caches); medians (and
+thread (threadpoolctl); all runs of a system interleaved, REPEAT rounds (every other one
+in reverse order), each timed call right after an untimed one of the same function (warm
+caches); medians (and
 minima) of the rounds, wall time (the goals) and CPU time (process time: steadier on a
 shared machine, where a process waiting for a core does not count the wait). The
 limited/unlimited ratio is also given per round (``limited_over_unlimited_per_round``:
 the two runs a few ms apart, so a change of the machine's load between rounds cancels),
-its median, quartiles and range, wall and CPU. numpy, scipy, slycot and python-control
+its median, quartiles and range, wall and CPU, and measured apart in PAIRS rounds of the
+unlimited and the limited run timed back to back, alternating which goes first
+(``limited_over_unlimited_paired``: the steadiest figure on a shared machine). The load
+average before and after is recorded (``load_average``). numpy, scipy, slycot and python-control
 (each may bring its own OpenBLAS) are imported before the BLAS is pinned; the pinned
 libraries and their thread counts are recorded (``blas_pinned``).
 
 Goals: limited run ≥ 10× faster than dlsim, within 1.5× of the floor, ≤ 1.5× the
-unlimited run (on wall and on CPU medians), and the spindle (setup + run) under 50 ms.
+unlimited run (on wall and CPU medians, and on the paired CPU median), and the spindle
+(setup + run) under 50 ms.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import statistics
 import time
 from pathlib import Path
@@ -70,7 +76,9 @@ from ambctl.types import Amplifier
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-REPEAT = 21
+REPEAT = 31
+#: rounds of the paired limited/unlimited measurement (``paired_rounds``)
+PAIRS = 61
 T_END = 1.0
 
 
@@ -82,14 +90,42 @@ def timed(fns: dict, repeat=REPEAT) -> tuple[dict, dict]:
     shared machine the CPU time is the steadier of the two: a process that waits for a
     core does not count it."""
     wall, cpu = {k: [] for k in fns}, {k: [] for k in fns}
-    for _ in range(repeat):
-        for k, fn in fns.items():
+    items = list(fns.items())
+    for r in range(repeat):
+        # every other round in reverse order: no function always follows the same one
+        for k, fn in (items if r % 2 == 0 else items[::-1]):
             fn()
             t0, c0 = time.perf_counter(), time.process_time()
             fn()
             cpu[k].append(time.process_time() - c0)
             wall[k].append(time.perf_counter() - t0)
     return wall, cpu
+
+
+def paired_rounds(unlimited, limited, rounds=PAIRS) -> dict:
+    """The limited run's time over the unlimited one's, measured in pairs: each round
+    calls both once untimed, then times them back to back (the unlimited first in even
+    rounds, last in odd ones), so that the two share the machine's load of that moment;
+    the median, quartiles and range of the per-round ratios, CPU and wall time."""
+    ratios = {"cpu": [], "wall": []}
+    for r in range(rounds):
+        times = {}
+        for name, fn in ((("u", unlimited), ("l", limited)) if r % 2 == 0 else
+                         (("l", limited), ("u", unlimited))):
+            fn()
+            t0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            times[name] = (time.process_time() - c0, time.perf_counter() - t0)
+        ratios["cpu"].append(times["l"][0] / times["u"][0])
+        ratios["wall"].append(times["l"][1] / times["u"][1])
+    out = {}
+    for kind, values in ratios.items():
+        v = sorted(values)
+        q = statistics.quantiles(v, n=4)
+        out[kind] = {"median": statistics.median(v), "q1": q[0], "q3": q[2], "min": v[0],
+                     "max": v[-1]}
+    out["rounds"] = rounds
+    return out
 
 
 def spindle():
@@ -184,6 +220,8 @@ def case(name, build, goal_total=None) -> dict:
             lambda a=a: simulate_sampled(system, x0=x0, t_end=T_END, amplifiers=a))
     fns.update(dlsim=dlsim, floor=floor)
     t, tc = timed(fns)
+    pairs = {label: paired_rounds(fns["ours_unlimited"], fns[f"ours_limited_{label}"])
+             for label in amps}
     first = next(iter(amps))
     for w, c in (timed({"ours_setup": lambda: sampled_system(*args, **opts),
                         "reference_setup": reference_setup}, repeat=7),
@@ -233,6 +271,8 @@ def case(name, build, goal_total=None) -> dict:
             "limited_within_1.5x_of_unlimited": ratios["limited_over_unlimited"] <= 1.5,
             "limited_within_1.5x_of_unlimited_cpu":
                 ratios_cpu["limited_over_unlimited"] <= 1.5,
+            "limited_within_1.5x_of_unlimited_paired_cpu":
+                pairs[label]["cpu"]["median"] <= 1.5,
         }
         if goal_total is not None:
             goals[f"setup_plus_limited_under_{goal_total * 1e3:g}_ms"] = (
@@ -251,6 +291,7 @@ def case(name, build, goal_total=None) -> dict:
             "ratios_of_cpu_medians": ratios_cpu,
             "limited_over_unlimited_per_round": {"wall": paired(t, label),
                                                  "cpu": paired(tc, label)},
+            "limited_over_unlimited_paired": pairs[label],
         }
         print(f"  {label}: limits active {res.current_limit_time} s (current), "
               f"{res.slew_limit_time} s (slew)")
@@ -260,6 +301,11 @@ def case(name, build, goal_total=None) -> dict:
             print(f"    limited/unlimited per round ({kind}): median {st['median']:.3f}, "
                   f"quartiles {st['q1']:.3f}-{st['q3']:.3f}, range {st['min']:.3f}-"
                   f"{st['max']:.3f}")
+        for kind in ("cpu", "wall"):
+            st = pairs[label][kind]
+            print(f"    limited/unlimited paired, {PAIRS} rounds ({kind}): median "
+                  f"{st['median']:.3f}, quartiles {st['q1']:.3f}-{st['q3']:.3f}, range "
+                  f"{st['min']:.3f}-{st['max']:.3f}")
         for k, v in goals.items():
             print(f"    goal {k}: {'met' if v else 'NOT met'}")
     return {
@@ -274,6 +320,7 @@ def case(name, build, goal_total=None) -> dict:
 
 def main() -> None:
     RESULTS.mkdir(parents=True, exist_ok=True)
+    load_before = os.getloadavg()
     with threadpool_limits(limits=1, user_api="blas"):
         blas = [{"library": info["filepath"].rsplit("/", 1)[-1],
                  "threads": info["num_threads"]}
@@ -289,10 +336,17 @@ def main() -> None:
             "BLAS pinned to 1 thread; a system's runs interleaved, medians of the rounds "
             "(minima beside them: the machine may be shared); goals on wall-time medians "
             "and, for limited/unlimited, on CPU-time medians too (steadier under load); "
-            "limited/unlimited also per round (median, quartiles, range). "
+            "limited/unlimited also per round (median, quartiles, range), and paired: "
+            "PAIRS rounds of the two timed back to back, alternating which goes first "
+            "(limited_over_unlimited_paired; the steadiest figure). load_average: "
+            "os.getloadavg() before and after. "
             "blas_pinned: each OpenBLAS loaded and its thread count while timing.")
+    load = {"before": list(load_before), "after": list(os.getloadavg()),
+            "cpus": os.cpu_count()}
+    print(f"load average (1, 5, 15 min): before {load['before']}, after {load['after']}")
     (RESULTS / "simulate.json").write_text(json.dumps(
-        {"note": note, "blas_pinned": blas, "results": results}, indent=2) + "\n")
+        {"note": note, "blas_pinned": blas, "load_average": load, "results": results},
+        indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -1,17 +1,14 @@
-"""The limited walk's cheaper stepping equals stepping every limited channel per sample.
+"""The limited walk's cheaper stepping equals per-sample stepping.
 
-``ambctl.simulate.sampled_data._step_window`` steps, sample by sample, only the limited
-channels whose free commands over the window fail the sufficient test; the others are
-checked after the loop on their corrected commands, in one vectorised test, and the
-window is stepped again on every channel where one of them would not pass. A stretch's
-probe is tried on its own PROBE commands before the stretch's are computed, and a
-window's block starts come from a log2 scan. None of this may change a result beyond
-rounding; where the same numbers are stepped, not at all.
+``ambctl.simulate.sampled_data``: a stretch's probe is tried on its own PROBE commands
+before the stretch's are computed, a window's limited samples are written through
+memoryviews (no Python object per sample), one limited channel has its own loop
+(``_step_one``), and a window's block starts come from a log2 scan. None of this may
+change a result beyond rounding; the one-channel loop not at all.
 
 References: the dense per-sample recurrence (``propagation="dense"``: Φ, Γ and the
 controller sample by sample, ``amplifier_step`` at every sample, as a DSP runs it), and
-the walk with every limited channel stepped (``every_channel=True``, the stepping before
-this change).
+the loop over channels (``_step_all``) for the one-channel loop.
 
 Sources
 -------
@@ -45,130 +42,87 @@ ROOT = Path(__file__).resolve().parents[1]
 MODAL_VS_DENSE = 2e-11
 
 #: an amplifier for the coupled loop's second input that clips less than FAST: from
-#: 2 mm on the first axis its channel is limited in the first window only, and the
-#: later windows leave it to the check after the loop (asserted below)
+#: 2 mm on the first axis its channel is limited in the first window only
 WIDER = Amplifier(bias=1.0, i_max=1.8, inductance=0.01, resistance=1.0, voltage=20.0)
 
 
-def _every_channel(monkeypatch):
-    """Make every window step all limited channels (the reference stepping)."""
-    step = sd._step_window
-
-    def every(*args, every_channel=False):
-        return step(*args, every_channel=True)
-
-    monkeypatch.setattr(sd, "_step_window", every)
-
-
-def _spy_windows(monkeypatch):
-    """Record, per window, how many limited channels the free commands left quiet and
-    whether the window was stepped again on every channel."""
-    log = []
-    step = sd._step_window
-
-    def spy(commands, markov, idx, limits, least, prev, *rest, every_channel=False):
-        quiet = sum(sd._quiet(commands[i], prev[i], lim.limit, float(a))
-                    for i, lim, a in zip(idx, limits, least))
-        log.append((quiet, every_channel))
-        return step(commands, markov, idx, limits, least, prev, *rest,
-                    every_channel=every_channel)
-
-    monkeypatch.setattr(sd, "_step_window", spy)
-    return log
-
-
-def _equal(a, b):
-    for name in ("u_command", "u_applied", "current_limited", "slew_limited", "y",
-                 "voltage", "x_end", "controller_end"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-    for name in a.outputs:
-        np.testing.assert_array_equal(a.outputs[name], b.outputs[name], err_msg=name)
-
-
-def test_a_quiet_channel_left_to_the_check_gives_the_same_numbers(monkeypatch):
-    # The coupled loop (each input's δ moves both commands) from 2 mm on the first axis,
-    # FAST on the first input and WIDER on the second: windows after the first leave the
-    # second channel to the vectorised check. Stepping it is then the same arithmetic on
-    # the same numbers (the axpys correct both channels either way), so the result is
-    # equal to the bit; against the dense recurrence to MODAL_VS_DENSE [MV].
-    A, B, C, K = coupled_two_axis()
-    x0 = [2e-3, 0.0, 0.0, 0.0]
-    amps = [FAST, WIDER]
-    sysm = sampled_system(A, B, C, K, measurement_sign=-1, outputs={"x": np.eye(4)})
-    log = _spy_windows(monkeypatch)
-    fast = simulate_sampled(sysm, x0=x0, t_end=0.2, amplifiers=amps)
-    assert any(quiet == 1 for quiet, _ in log)       # the check after the loop ran
-    assert fast.slew_limited[1].any() or fast.current_limited[1].any()
-    monkeypatch.undo()
-    _every_channel(monkeypatch)
-    reference = simulate_sampled(sysm, x0=x0, t_end=0.2, amplifiers=amps)
-    _equal(fast, reference)
-    monkeypatch.undo()
-    dense = sampled_system(A, B, C, K, measurement_sign=-1, outputs={"x": np.eye(4)},
-                           propagation="dense")
-    d = simulate_sampled(dense, x0=x0, t_end=0.2, amplifiers=amps)
-    np.testing.assert_array_equal(fast.current_limited, d.current_limited)
-    np.testing.assert_array_equal(fast.slew_limited, d.slew_limited)
-    for name in ("u_applied", "u_command", "y"):
-        assert_close_to_norm(getattr(fast, name), getattr(d, name), MODAL_VS_DENSE,
-                             what=name)
-    assert_close_to_norm(fast.outputs["x"], d.outputs["x"], MODAL_VS_DENSE, what="x")
-
-
-def _window_case(cross: float):
-    """A window of W = 40 samples, m = 2: the first channel's free command 2 limits
-    (clipped at every sample), the second's zero (quiet on its free commands); a δ on
-    the first adds cross · δ to the second's next commands (Markov parameters)."""
+def _window_case():
+    """A window of W = 40 samples, m = 2, the first channel's free command 2 limits
+    (clipped at every sample), the second's a ramp; each δ on the first adds 0.01 δ to
+    its own next commands and 0.5 δ to the second's (Markov parameters)."""
     lim = amplifier_limits(FAST, 1.25e-4)
     W, m = 40, 2
     commands = np.zeros((m, W))
     commands[0] = 2.0 * lim.limit
+    commands[1] = np.linspace(0.0, 0.5 * lim.limit, W)
     markov = np.zeros((sd.STEP_WINDOW, m, m))
     markov[:, 0, 0] = 0.01
-    markov[:, 1, 0] = cross
+    markov[:, 1, 0] = 0.5
     by_input = np.ascontiguousarray(np.moveaxis(markov, 2, 0)).reshape(m, -1)
-    return commands, [by_input[0], by_input[1]], [lim, lim], lim
+    return commands, by_input, lim
 
 
-@pytest.mark.parametrize("cross", [1e-6, 0.5])
-def test_a_channel_the_corrections_push_out_is_stepped_again(cross, monkeypatch):
-    # cross 1e-6: the second channel's corrected commands stay far inside its limits,
-    # the window steps the first channel alone and its result is kept; cross 0.5: the
-    # first δ (-limit) moves the second command by -0.5 limit in one sample, beyond the
-    # slew allowance, so the check fails and the window is stepped again on both.
-    # Either way the window equals the one stepped on every channel, to the bit, and
-    # the second channel is limited only in the second case.
-    commands, markov, limits, lim = _window_case(cross)
-    least = [least_allowance(x) for x in limits]
-    calls = []
-    step = sd._step_window
+def _loop(loop, commands, by_input, lim, channels_of):
+    m, W = commands.shape
+    cmd = np.array(commands.T, order="C")
+    flat = cmd.reshape(-1)
+    arrays = (np.empty((W, m)), np.zeros((W, m)), np.zeros((W, m), np.int8))
+    prev = [0.0, 0.0]
+    channels = [(i, lim.limit, float(least_allowance(lim)), lim.reach, lim.rho,
+                 1.0 + lim.rho, by_input[i]) for i in channels_of]
+    read = flat.data
+    out = tuple(a.reshape(-1).data for a in arrays)
+    n, calm = loop(channels[0] if loop is sd._step_one else channels, read, flat, m, W,
+                   prev, out)
+    del read, out
+    written = arrays[2] != 0
+    return n, calm, prev, cmd, arrays[0][written], arrays[1], arrays[2]
 
-    def spy(*args, every_channel=False):
-        calls.append(every_channel)
-        return step(*args, every_channel=every_channel)
 
-    out = {}
-    for every in (False, True):
-        arrays = [np.zeros((2, 40)), np.zeros((2, 40)), np.zeros((2, 40), bool),
-                  np.zeros((2, 40), bool)]
-        prev = [0.0, 0.0]
-        monkeypatch.setattr(sd, "_step_window", spy)
-        calls.clear()
-        n, calm, delta = sd._step_window(commands, markov, [0, 1], limits, least, prev,
-                                         *arrays, 0, every_channel=every)
-        out[every] = (n, calm, delta, prev, arrays, list(calls))
-    (n, calm, delta, prev, arrays, calls_fast), ref = out[False], out[True]
-    assert (n, calm, prev) == ref[:2] + (ref[3],)
-    np.testing.assert_array_equal(delta, ref[2])
-    for a, b in zip(arrays, ref[4]):
+def test_the_one_channel_loop_is_the_loop_over_channels_to_the_bit():
+    # _step_one is _step_all written for one limited channel: the same operations on the
+    # same numbers, so every output is equal to the bit: samples stepped, calm count,
+    # the applied inputs, δ's and flags it writes, and the commands its axpys correct
+    # (both channels' rows: the δ's cross term moves the second). The first channel is
+    # clipped at every sample (flag 1) and slew-limited at the first (flag 2; [SM]:
+    # 0 -> limit in one sample is beyond the voltage's reach).
+    commands, by_input, lim = _window_case()
+    one = _loop(sd._step_one, commands, by_input, lim, [0])
+    every = _loop(sd._step_all, commands, by_input, lim, [0])
+    assert one[:3] == every[:3]
+    for a, b in zip(one[3:], every[3:]):
         np.testing.assert_array_equal(a, b)
-    assert n == 40 and arrays[2][0].all()             # the first channel clipped throughout
-    if cross < 1e-3:
-        assert calls_fast == [False]                  # kept: no second stepping
-        assert not (arrays[2][1].any() or arrays[3][1].any())
-    else:
-        assert calls_fast == [False, True]            # stepped again on both
-        assert arrays[3][1].any()
+    n, flags = one[0], one[6]
+    assert n == 40 and np.all(flags[:, 0] & 1) and flags[0, 0] & 2
+    assert not flags[:, 1].any()
+    # the second channel's commands carry the δ's: 0.5 Σ δ of the samples before
+    delta = one[5][:, 0]
+    expected = commands[1, 1:] + 0.5 * np.cumsum(delta)[:-1]
+    assert_close_to_norm(one[3][1:, 1], expected, 40 * EPS, what="cross-corrected")
+
+
+def test_one_input_limited_in_the_first_window_only_equals_the_dense_recurrence():
+    # The coupled loop (each input's δ moves both commands) from 2 mm on the first axis,
+    # FAST on the first input and WIDER on the second: the second is limited in the
+    # first window, the first through several windows back to back, and the bound ends
+    # the checks. Equal to the dense recurrence to MODAL_VS_DENSE [MV], flags identical.
+    A, B, C, K = coupled_two_axis()
+    x0 = [2e-3, 0.0, 0.0, 0.0]
+    amps = [FAST, WIDER]
+    runs = {}
+    for prop in ("modal", "dense"):
+        sysm = sampled_system(A, B, C, K, measurement_sign=-1, outputs={"x": np.eye(4)},
+                              propagation=prop)
+        runs[prop] = simulate_sampled(sysm, x0=x0, t_end=0.2, amplifiers=amps)
+    m, d = runs["modal"], runs["dense"]
+    limited = (d.current_limited | d.slew_limited).sum(axis=1)
+    assert limited[0] > 300 and 0 < limited[1] < limited[0]
+    np.testing.assert_array_equal(m.current_limited, d.current_limited)
+    np.testing.assert_array_equal(m.slew_limited, d.slew_limited)
+    for name in ("u_applied", "u_command", "y"):
+        assert_close_to_norm(getattr(m, name), getattr(d, name), MODAL_VS_DENSE,
+                             what=name)
+    assert_close_to_norm(m.outputs["x"], d.outputs["x"], MODAL_VS_DENSE, what="x")
 
 
 @pytest.fixture(scope="module")
@@ -203,7 +157,7 @@ def _modal_and_dense(A, B, C, K, x0, amps, t_end, **opts):
 def test_spindle_limited_run_equals_per_sample_stepping(spindle):
     # The benchmark's spindle case (benchmarks/bench_simulate.py, the paper's amplifiers
     # 0.3 A bias, i_max 0.6 A, 20 mH, 1 Ω, 24 V; 80 µm at the left bearing): one input
-    # limited, the other left to the check after the loop. Equal to the dense
+    # limited for ~10 samples, the other never. Equal to the dense
     # recurrence to (100 + N) cond(W) eps of each signal's scale [MV]; flags identical.
     r = spindle
     full, K = r.full_plant, r.discrete["hinf"]
@@ -228,7 +182,7 @@ def test_houlston_aggressive_limited_run_equals_per_sample_stepping(houlston):
     # The benchmark's Houlston case (example 2's full model, 320 states, lqr_rate at
     # 8 kHz, the 10 m/s drop) with its `aggressive` force amplifier (limit and rate at
     # half of the unlimited run's peaks): one input slew-limited through ~600 samples in
-    # windows back to back, the other left to the check after the loop. The flags are
+    # windows back to back, the other never. The flags are
     # identical to the dense recurrence's; the projected states y to (100 + N) cond(W)
     # eps of their scale [MV]. The forces are 3e-4 N computed from states of 10 m/s:
     # their rounding is relative to the state's scale (both paths' rounding: the dense

@@ -98,7 +98,7 @@ from scipy.signal import lfilter
 from ..errors import AmbctlError, SimulationError
 from ..types import Disturbance, _freeze
 from .amplifier import (AmplifierLimits, amplifier_limits, amplifier_step, least_allowance,
-                        passes, passes_from, stack_limits, voltage_demands)
+                        passes_from, stack_limits, voltage_demands)
 from .contact import (CHECK_POINTS, ContactRecord, _Modes, _Record, check_contacts,
                       _contact_stretch, _first_contact, substeps_for)
 
@@ -1091,15 +1091,7 @@ def _free_commands(md: ModalForm, scaled, L: int) -> np.ndarray:
     return _real_stack(scaled).T @ md.powers[:L].view(float).T
 
 
-def _quiet(row, previous: float, limit: float, allow: float) -> bool:
-    """Whether a run of commands passes the sufficient test (``least_allowance``) from
-    ``previous``: every |command| within the limit, every change within ``allow``."""
-    return bool(np.abs(row).max() <= limit and abs(row[0] - previous) <= allow
-                and (row.size < 2 or np.abs(np.diff(row)).max() <= allow))
-
-
-def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, slew, k,
-                 *, every_channel: bool = False):
+def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, slew, k):
     """Step the amplifiers sample by sample over a window of free commands (m, W).
 
     Each δ = u - u_cmd of a limited sample adds its response to the commands that follow,
@@ -1117,13 +1109,11 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
     a limit acts its applied input, δ and flags are written through memoryviews into
     (W, m) arrays (no Python object per limited sample).
 
-    Only the limited channels whose free commands over the window fail the sufficient
-    test (``_quiet``) are stepped (unless ``every_channel``); the axpys correct every
-    channel's commands, and once the loop has ended the others' corrected commands are
-    checked in one vectorised test (the sufficient one, then ``amplifier.passes``, which
-    agrees with ``amplifier_step`` bit for bit). Where one of them would not pass, the
-    window is stepped again on every limited channel, from the same free commands; so
-    the result is the one stepping every channel gives.
+    Every limited channel is stepped. (Stepping only those whose free commands fail the
+    sufficient test, and checking the others' corrected commands after the loop in one
+    vectorised test, was measured and dropped: on the benchmark's Houlston run it saved
+    nothing measurable, 8.35 against 8.35 ms, and the vectorised checks cost the spindle
+    3 %: a sample's sufficient test in Python floats costs less than they do.)
 
     Returns
     -------
@@ -1132,12 +1122,6 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
         inputs without a limit and where the amplifiers passed the command).
     """
     m, W = commands.shape
-    quiet = [] if every_channel else [
-        c for c, (i, lim, a) in enumerate(zip(idx, limits, least))
-        if _quiet(commands[i], prev[i], lim.limit, float(a))]
-    if len(quiet) == len(idx):             # nothing would be stepped: step them all
-        quiet = []
-    saved = list(prev) if quiet else None
     cmd = np.array(commands.T, order="C")  # (W, m), corrected as the δ's come
     flat = cmd.reshape(-1)                 # a view: daxpy writes into cmd
     read = flat.data                       # ... and this reads it as Python floats
@@ -1146,22 +1130,12 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
     flags = np.zeros((W, m), np.int8)      # (1 clipped, 2 slew-limited)
     out = (applied.reshape(-1).data, delta.reshape(-1).data, flags.reshape(-1).data)
     channels = [(i, lim.limit, float(a), lim.reach, lim.rho, 1.0 + lim.rho, h)
-                for c, (i, lim, a, h) in enumerate(zip(idx, limits, least, markov))
-                if c not in quiet]
-    if len(channels) == 1:                 # one channel stepped: its own loop
+                for i, lim, a, h in zip(idx, limits, least, markov)]
+    if len(channels) == 1:                 # one limited channel: its own loop
         n, calm = _step_one(channels[0], read, flat, m, W, prev, out)
     else:
         n, calm = _step_all(channels, read, flat, m, W, prev, out)
     del read, out
-    for c in quiet:                        # the channels not stepped, corrected
-        i, lim = idx[c], limits[c]
-        row = cmd[:n, i]
-        if not (_quiet(row, saved[i], lim.limit, float(least[c]))
-                or passes(lim, saved[i], row).all()):
-            prev[:] = saved                # one would not pass: step every channel
-            return _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp,
-                                cur, slew, k, every_channel=True)
-        prev[i] = float(row[-1])
     flags = flags[:n]
     ucmd[:, k:k + n] = cmd[:n].T
     uapp[:, k:k + n] = np.where(flags != 0, applied[:n], cmd[:n]).T
@@ -1171,7 +1145,7 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
 
 
 def _step_all(channels, read, flat, m: int, W: int, prev, out):
-    """``_step_window``'s loop over several stepped channels. Returns the samples stepped
+    """``_step_window``'s loop over several limited channels. Returns the samples stepped
     and the samples in a row at their end that no limit acted on."""
     app, dl, fl = out
     calm = 0
@@ -1216,7 +1190,7 @@ def _step_all(channels, read, flat, m: int, W: int, prev, out):
 
 
 def _step_one(channel, read, flat, m: int, W: int, prev, out):
-    """``_step_all`` for one stepped channel: the same operations on the same numbers,
+    """``_step_all`` for one limited channel: the same operations on the same numbers,
     without the loop over the channels."""
     app, dl, fl = out
     i, limit, allow, reach, rho, rho1, h = channel

@@ -33,7 +33,8 @@ the references' is what they need, the matrix exponential and A_cl
 (``zoh_plant`` + ``loop_matrix``, no poles). "total" = setup + run. BLAS pinned to one
 thread (threadpoolctl); all runs of a system interleaved, REPEAT rounds (every other one
 in reverse order), each timed call right after an untimed one of the same function (warm
-caches); medians (and
+caches); each timing of our runs spans at least MIN_TIMED of CPU time (several calls for
+the spindle's sub-millisecond run, divided back; ``calls_per_timing_ours``); medians (and
 minima) of the rounds, wall time (the goals) and CPU time (process time: steadier on a
 shared machine, where a process waiting for a core does not count the wait). The
 limited/unlimited ratio is also given per round (``limited_over_unlimited_per_round``:
@@ -82,6 +83,33 @@ PAIRS = 61
 T_END = 1.0
 
 
+#: each timing of a run of ours spans at least this much CPU time (the calls per timing
+#: are chosen from one untimed call): a sub-millisecond run (the spindle's) timed alone
+#: is dominated by the scheduler's noise on a shared machine
+MIN_TIMED = 0.005
+
+
+def calls_per_timing(fn) -> int:
+    """How many calls of fn make one timing of at least MIN_TIMED of CPU time."""
+    fn()
+    c0 = time.process_time()
+    fn()
+    once = max(time.process_time() - c0, 1e-6)
+    return max(1, int(np.ceil(MIN_TIMED / once)))
+
+
+def repeated(fn, number: int):
+    """fn called ``number`` times (one timing); ``timed`` divides by ``number``."""
+    if number == 1:
+        return fn
+
+    def calls():
+        for _ in range(number):
+            fn()
+    calls.number = number
+    return calls
+
+
 def timed(fns: dict, repeat=REPEAT) -> tuple[dict, dict]:
     """Wall and CPU (process) times [s] of each function, round-robin over ``repeat``
     rounds (so a change in the machine's load hits every function alike); in each round
@@ -97,8 +125,9 @@ def timed(fns: dict, repeat=REPEAT) -> tuple[dict, dict]:
             fn()
             t0, c0 = time.perf_counter(), time.process_time()
             fn()
-            cpu[k].append(time.process_time() - c0)
-            wall[k].append(time.perf_counter() - t0)
+            number = getattr(fn, "number", 1)
+            cpu[k].append((time.process_time() - c0) / number)
+            wall[k].append((time.perf_counter() - t0) / number)
     return wall, cpu
 
 
@@ -116,7 +145,7 @@ def paired_rounds(unlimited, limited, rounds=PAIRS) -> dict:
             t0, c0 = time.perf_counter(), time.process_time()
             fn()
             times[name] = (time.process_time() - c0, time.perf_counter() - t0)
-        ratios["cpu"].append(times["l"][0] / times["u"][0])
+        ratios["cpu"].append(times["l"][0] / times["u"][0])  # same number of calls
         ratios["wall"].append(times["l"][1] / times["u"][1])
     out = {}
     for kind, values in ratios.items():
@@ -214,10 +243,12 @@ def case(name, build, goal_total=None) -> dict:
     dev = max(np.abs(off.u_command - yd[:, :m].T).max() / np.abs(yd[:, :m]).max(),
               np.abs(off.y - yd[:, m:m + p].T).max() / np.abs(yd[:, m:m + p]).max())
 
-    fns = {"ours_unlimited": lambda: simulate_sampled(system, x0=x0, t_end=T_END)}
+    inner = calls_per_timing(lambda: simulate_sampled(system, x0=x0, t_end=T_END))
+    fns = {"ours_unlimited": repeated(lambda: simulate_sampled(system, x0=x0, t_end=T_END),
+                                      inner)}
     for label, a in amps.items():
-        fns[f"ours_limited_{label}"] = (
-            lambda a=a: simulate_sampled(system, x0=x0, t_end=T_END, amplifiers=a))
+        fns[f"ours_limited_{label}"] = repeated(
+            lambda a=a: simulate_sampled(system, x0=x0, t_end=T_END, amplifiers=a), inner)
     fns.update(dlsim=dlsim, floor=floor)
     t, tc = timed(fns)
     pairs = {label: paired_rounds(fns["ours_unlimited"], fns[f"ours_limited_{label}"])
@@ -314,7 +345,8 @@ def case(name, build, goal_total=None) -> dict:
         "propagation": system.propagation, "eigenvector_condition": system.condition,
         "unlimited_vs_dlsim_max_rel_deviation": dev,
         "median_s": med, "min_s": mins, "median_cpu_s": med_cpu,
-        "variants": variants_out, "repeat": REPEAT, "all_s": t, "all_cpu_s": tc,
+        "variants": variants_out, "repeat": REPEAT, "calls_per_timing_ours": inner,
+        "all_s": t, "all_cpu_s": tc,
     }
 
 

@@ -32,8 +32,9 @@ state is stored for it. ``simulate_sampled``
    ``scipy.signal.lfilter``) for the whole horizon, when there is noise;
 2. walks the horizon: a stretch that the amplifiers pass unchanged (checked on its
    commands, one product with the powers and one vectorised test; at the start and
-   after a window the first ``PROBE`` samples are tried one by one first) is accepted
-   whole. Before each stretch a bound on the free response is tried (``_Bound``: with
+   after a window the first ``PROBE`` samples are tried one by one first, on their own
+   PROBE commands, and the stretch's are computed only once those have passed) is
+   accepted whole. Before each stretch a bound on the free response is tried (``_Bound``: with
    every |μ| ≤ 1 the commands from ζ[k] on are at most Σ|Cu_i ζ_i| and their changes at
    most Σ|Cu_i ζ_i| |μ_i - 1|); once it is within the limits (by ``BOUND_MARGIN``, far
    above the commands' rounding), no stretch after it is checked: the checks would all
@@ -70,11 +71,13 @@ instead; it is 15-50 times slower (``benchmarks/bench_simulate.py``).
 
 Cost: the unlimited run is a few products over the horizon (on Houlston example 2's full
 model, 8 001 samples and 28 output rows, ~6 ms, two thirds of it the outputs' product);
-a sample stepped near the limits costs ~1 µs of Python (the amplifier and one axpy of
-the m commands) and ~0.5 µs to keep its modal state, and each stretch or window a few
-numpy calls, so a run whose limits act long costs accordingly: on the benchmark's
-systems a limited run costs 1.2-1.6 times the unlimited one in CPU time
-(``benchmarks/bench_simulate.py``, ``benchmarks/results/simulate.json``).
+a sample stepped near the limits costs ~0.6 µs of Python (the amplifier in floats, and
+at a limited sample one axpy of the m commands, about half of it; the applied input,
+δ and flags are written through memoryviews, no Python object per sample), and each
+window ~0.1 ms of numpy calls to keep its modal state by block (the block starts by a
+log2 scan, ``_window``). On the benchmark's systems a limited run costs 1.2-1.4 times
+the unlimited one in CPU time (Houlston's ``aggressive`` amplifier, ~960 samples stepped
+in 5 windows: 1.37; ``benchmarks/bench_simulate.py``, ``benchmarks/results/simulate.json``).
 
 References
 ----------

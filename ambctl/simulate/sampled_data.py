@@ -32,8 +32,9 @@ state is stored for it. ``simulate_sampled``
    ``scipy.signal.lfilter``) for the whole horizon, when there is noise;
 2. walks the horizon: a stretch that the amplifiers pass unchanged (checked on its
    commands, one product with the powers and one vectorised test; at the start and
-   after a window the first ``PROBE`` samples are tried one by one first) is accepted
-   whole. Before each stretch a bound on the free response is tried (``_Bound``: with
+   after a window the first ``PROBE`` samples are tried one by one first, on their own
+   PROBE commands, and the stretch's are computed only once those have passed) is
+   accepted whole. Before each stretch a bound on the free response is tried (``_Bound``: with
    every |μ| ≤ 1 the commands from ζ[k] on are at most Σ|Cu_i ζ_i| and their changes at
    most Σ|Cu_i ζ_i| |μ_i - 1|); once it is within the limits (by ``BOUND_MARGIN``, far
    above the commands' rounding), no stretch after it is checked: the checks would all
@@ -70,11 +71,13 @@ instead; it is 15-50 times slower (``benchmarks/bench_simulate.py``).
 
 Cost: the unlimited run is a few products over the horizon (on Houlston example 2's full
 model, 8 001 samples and 28 output rows, ~6 ms, two thirds of it the outputs' product);
-a sample stepped near the limits costs ~1 µs of Python (the amplifier and one axpy of
-the m commands) and ~0.5 µs to keep its modal state, and each stretch or window a few
-numpy calls, so a run whose limits act long costs accordingly: on the benchmark's
-systems a limited run costs 1.2-1.6 times the unlimited one in CPU time
-(``benchmarks/bench_simulate.py``, ``benchmarks/results/simulate.json``).
+a sample stepped near the limits costs ~0.6 µs of Python (the amplifier in floats, and
+at a limited sample one axpy of the m commands, about half of it; the applied input,
+δ and flags are written through memoryviews, no Python object per sample), and each
+window ~0.1 ms of numpy calls to keep its modal state by block (the block starts by a
+log2 scan, ``_window``). On the benchmark's systems a limited run costs 1.2-1.4 times
+the unlimited one in CPU time (Houlston's ``aggressive`` amplifier, ~960 samples stepped
+in 5 windows: 1.37; ``benchmarks/bench_simulate.py``, ``benchmarks/results/simulate.json``).
 
 References
 ----------
@@ -999,20 +1002,28 @@ def _walk(md: ModalForm, zeta, N1: int, u_noise, lims, u_prev):
             continue
         L = min(B, N1 - k)
         scaled = md.command * zeta
-        u = _free_commands(md, scaled, L)
+        if idx and free is None and bound.holds(scaled, k):
+            free = k                       # no limit acts after k: check k alone
+        # at the start and after a window a limit often acts within a few samples:
+        # those are tried one by one first, on their own PROBE commands, and the
+        # stretch's commands are computed only once they have passed
+        short = bool(idx) and free is None and probe and L > PROBE
+        u = _free_commands(md, scaled, PROBE if short else L)
         if u_noise is not None:
-            u += u_noise[:, k:k + L]
+            u += u_noise[:, k:k + u.shape[1]]
         if not idx:
             j = L
         else:
-            if free is None and bound.holds(scaled, k):
-                free = k                   # no limit acts after k: check k alone
             if free is None:
-                # at the start and after a window a limit often acts within a few
-                # samples: those are tried one by one first, then the rest at once
                 j0 = 0
-                if probe and L > PROBE:
+                if short:
                     j0 = _passing_prefix(limits, allowances, prev, idx, u, PROBE)
+                    if j0 == PROBE:        # the probe passed: the whole stretch
+                        whole = _free_commands(md, scaled, L)
+                        if u_noise is not None:
+                            whole += u_noise[:, k:k + L]
+                        whole[:, :PROBE] = u   # the commands the probe tested
+                        u = whole
                 if j0 == PROBE and bound.holds(md.command * (zeta * P[PROBE]), k + PROBE):
                     # the probe passed and from its end on no limit acts: only the
                     # change at its end is left to check
@@ -1095,9 +1106,17 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
     inputs of the limited channels at the last sample, the only ones the walk reads).
 
     The per-sample work is plain Python floats: the commands are read through a
-    memoryview of the (W, m) array the axpys correct, and the amplifier
+    memoryview of the (W, m) array the axpys correct, the amplifier
     (``amplifier.amplifier_step``) is written out here with the same operations in the
-    same order, so that it lets through exactly what ``amplifier_step`` does.
+    same order, so that it lets through exactly what ``amplifier_step`` does, and where
+    a limit acts its applied input, δ and flags are written through memoryviews into
+    (W, m) arrays (no Python object per limited sample).
+
+    Every limited channel is stepped. (Stepping only those whose free commands fail the
+    sufficient test, and checking the others' corrected commands after the loop in one
+    vectorised test, was measured and dropped: on the benchmark's Houlston run it saved
+    nothing measurable, 8.35 against 8.35 ms, and the vectorised checks cost the spindle
+    3 %: a sample's sufficient test in Python floats costs less than they do.)
 
     Returns
     -------
@@ -1109,11 +1128,30 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
     cmd = np.array(commands.T, order="C")  # (W, m), corrected as the δ's come
     flat = cmd.reshape(-1)                 # a view: daxpy writes into cmd
     read = flat.data                       # ... and this reads it as Python floats
-    clips = []
-    append = clips.append
-    calm, n = 0, W
+    applied = np.empty((W, m))             # where a limit acted: the applied input,
+    delta = np.zeros((W, m))               # δ = applied - command, and the flags
+    flags = np.zeros((W, m), np.int8)      # (1 clipped, 2 slew-limited)
+    out = (applied.reshape(-1).data, delta.reshape(-1).data, flags.reshape(-1).data)
     channels = [(i, lim.limit, float(a), lim.reach, lim.rho, 1.0 + lim.rho, h)
                 for i, lim, a, h in zip(idx, limits, least, markov)]
+    if len(channels) == 1:                 # one limited channel: its own loop
+        n, calm = _step_one(channels[0], read, flat, m, W, prev, out)
+    else:
+        n, calm = _step_all(channels, read, flat, m, W, prev, out)
+    del read, out
+    flags = flags[:n]
+    ucmd[:, k:k + n] = cmd[:n].T
+    uapp[:, k:k + n] = np.where(flags != 0, applied[:n], cmd[:n]).T
+    cur[:, k:k + n] = (flags & 1).T != 0
+    slew[:, k:k + n] = (flags & 2).T != 0
+    return n, calm >= RESTART_SPAN, delta[:n]
+
+
+def _step_all(channels, read, flat, m: int, W: int, prev, out):
+    """``_step_window``'s loop over several limited channels. Returns the samples stepped
+    and the samples in a row at their end that no limit acted on."""
+    app, dl, fl = out
+    calm = 0
     for t in range(W):
         base = t * m
         limited = False
@@ -1140,7 +1178,8 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
                     slewed = True
             prev[i] = c
             if clipped or slewed:
-                append((t, i, c, c - x, clipped, slewed))
+                j = base + i
+                app[j], dl[j], fl[j] = c, c - x, clipped + 2 * slewed
                 if t + 1 < W:              # cmd[t + 1:] += (c - x) h[:W - t - 1]
                     daxpy(h, flat, (W - t - 1) * m, c - x, 0, 1, base + m, 1)
                 limited = True
@@ -1149,23 +1188,56 @@ def _step_window(commands, markov, idx, limits, least, prev, ucmd, uapp, cur, sl
         else:
             calm += 1
             if calm >= RESTART_SPAN:
-                n = t + 1
-                break
-    del read
-    ucmd[:, k:k + n] = cmd[:n].T
-    uapp[:, k:k + n] = cmd[:n].T
-    delta = np.zeros((n, m))
-    if len(clips) > 16:
-        t, i, a, d, clipped, slewed = (np.array(v) for v in zip(*clips))
-        uapp[i, k + t] = a
-        delta[t, i] = d
-        cur[i, k + t], slew[i, k + t] = clipped, slewed
-    else:                                  # a few: item by item is cheaper
-        for t, i, a, d, clipped, slewed in clips:
-            uapp[i, k + t] = a
-            delta[t, i] = d
-            cur[i, k + t], slew[i, k + t] = clipped, slewed
-    return n, calm >= RESTART_SPAN, delta
+                return t + 1, calm
+    return W, calm
+
+
+def _step_one(channel, read, flat, m: int, W: int, prev, out):
+    """``_step_all`` for one limited channel: the same operations on the same numbers,
+    without the loop over the channels."""
+    app, dl, fl = out
+    i, limit, allow, reach, rho, rho1, h = channel
+    p = prev[i]
+    calm = 0
+    for t in range(W):
+        x = read[t * m + i]
+        if -limit <= x <= limit and -allow <= x - p <= allow:
+            p = x                          # the sufficient test (``least_allowance``)
+            calm += 1
+            if calm >= RESTART_SPAN:
+                prev[i] = p
+                return t + 1, calm
+            continue
+        # amplifier_step(lim, p, x), operation by operation
+        c = x
+        clipped = abs(c) > limit
+        if clipped:
+            c = limit if c > 0 else -limit
+        d = c - p
+        slewed = False
+        if d != 0.0:
+            sign = 1.0 if d > 0 else -1.0
+            ap = abs(p)
+            q = sign * p
+            first = reach - rho * ap
+            step = first if abs(q + first) <= ap else (reach - rho * q) / rho1
+            if abs(d) > step:
+                c = p + sign * step
+                slewed = True
+        p = c
+        if clipped or slewed:
+            j = t * m + i
+            app[j], dl[j], fl[j] = c, c - x, clipped + 2 * slewed
+            if t + 1 < W:                  # cmd[t + 1:] += (c - x) h[:W - t - 1]
+                daxpy(h, flat, (W - t - 1) * m, c - x, 0, 1, j - i + m, 1)
+            calm = 0
+        else:
+            calm += 1
+            if calm >= RESTART_SPAN:
+                prev[i] = p
+                return t + 1, calm
+    prev[i] = p
+    return W, calm
 
 
 def _window(md: ModalForm, zeta, delta, n: int):
@@ -1199,16 +1271,20 @@ def _window(md: ModalForm, zeta, delta, n: int):
             ends = part
         else:
             ends += part
-    starts = np.empty((nb, nh), complex)
-    starts[0] = zeta
-    if ends is None:
-        for s in range(nb - 1):
-            np.multiply(starts[s], P[b], out=starts[s + 1])
+    if ends is None:                       # the free response: μ^(s b) ζ[0]
+        starts = P[0:nb * b:b] * zeta
     else:
-        ends = ends.view(complex)
-        for s in range(nb - 1):
-            np.multiply(starts[s], P[b], out=starts[s + 1])
-            starts[s + 1] += ends[s]
+        # starts[s + 1] = μ^b starts[s] + ends[s] as a scan (Hillis and Steele): with
+        # starts[0] = ζ[0] and starts[s] = ends[s - 1], after the steps d = 1, 2, 4, ...
+        # (starts[s] += μ^(d b) starts[s - d], from the values before the step) each
+        # starts[s] is Σ_j μ^((s - j) b) of them: log2(nb) products, not nb
+        starts = np.empty((nb, nh), complex)
+        starts[0] = zeta
+        starts[1:] = ends.view(complex)[:nb - 1]
+        d = 1
+        while d < nb:
+            starts[d:] += P[d * b] * starts[:-d]
+            d *= 2
     starts[np.abs(starts) < SUBNORMAL_GUARD] = 0.0
     return starts, deltas
 

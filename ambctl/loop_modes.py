@@ -565,9 +565,12 @@ def isotropic_eig(A: np.ndarray, states: RotorStates | None, *,
     return None if turn is None else _split_eig(A, turn)
 
 
-def _split_eig(A: np.ndarray, turn: QuarterTurn) -> tuple[np.ndarray, np.ndarray]:
-    """``isotropic_eig`` on a quarter turn with which A commutes."""
-    lam, W = np.linalg.eig(turn.compress(np.asarray(A, dtype=float)))
+def _split_eig(A: np.ndarray, turn: QuarterTurn, path=None,
+               at: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """``isotropic_eig`` on a quarter turn with which A commutes (the half problem's
+    eigen-decomposition from ``path``, an ``eigen_path.EigenPath``, at ``at`` if given)."""
+    C = turn.compress(np.asarray(A, dtype=float))
+    lam, W = np.linalg.eig(C) if path is None else path.eig(C, at)
     V = turn.expand(W)
     scale = float(np.abs(lam).max()) if lam.size else 0.0
     real = np.abs(lam.imag) <= 16 * np.finfo(float).eps * scale
@@ -577,7 +580,8 @@ def _split_eig(A: np.ndarray, turn: QuarterTurn) -> tuple[np.ndarray, np.ndarray
 
 def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
              dt: float | None = None, isotropic: bool = False,
-             turn: QuarterTurn | None = None) -> LoopSpectrum:
+             turn: QuarterTurn | None = None, path=None,
+             at: float = 0.0) -> LoopSpectrum:
     """The poles of a closed loop with the plant parts of their eigenvectors.
 
     Parameters
@@ -600,6 +604,13 @@ def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
         With ``isotropic``: the quarter turn of an earlier loop of the same design (at
         another speed), tried first (its commutator checked on A; ``quarter_turn``
         solved anew when it does not hold).
+    path : EigenPath, optional
+        With ``isotropic``: the half problem's eigen-decomposition followed from the
+        earlier loops of the same design (``eigen_path``: Newton's iteration from their
+        eigenvectors, ``numpy.linalg.eig`` where it does not converge); the same poles
+        and vectors to rounding.
+    at : float
+        The loop's parameter on ``path`` (its speed [rad/s]).
 
     Returns
     -------
@@ -614,7 +625,7 @@ def spectrum(A: np.ndarray, states: RotorStates | None, *, offset: int,
     if isotropic and states is not None and not states.planar:
         if turn is None or not turn.commutator(A) <= ISOTROPY_TOL:
             turn = quarter_turn(A, states.dofs, offset=offset)
-        split = None if turn is None else _split_eig(A, turn)
+        split = None if turn is None else _split_eig(A, turn, path, at)
     lam, V = split if split is not None else (
         np.linalg.eig(A) if states is not None else (np.linalg.eigvals(A), None))
     stable = (is_stable(lam) if dt is None

@@ -303,6 +303,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
 
     from ..discretise import loop_matrix, zoh_plant
     from ..discretise.realise import DiscreteStateSpace
+    from ..eigen_path import EigenPath
     from ..loop import close, measurement
     from ..loop_modes import quarter_turn, rotor_states, spectrum
     from ..model.rotor import RPM
@@ -337,12 +338,16 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
     # turn of each design found once (its controller's J_k is the same at every speed)
     # and checked on the loop at each
     turns: dict = {}
+    # and its half problem's eigen-decomposition followed along the speed from the
+    # earlier speeds' eigenvectors (``eigen_path``)
+    paths = {spec.kind: EigenPath() for spec in loops}
 
-    def iso(kind, Acl, offset) -> dict:
+    def iso(kind, Acl, offset, W) -> dict:
         if kind not in turns:
             turns[kind] = (quarter_turn(Acl, states.dofs, offset=offset)
                            if states is not None and not states.planar else None)
-        return {"isotropic": turns[kind] is not None, "turn": turns[kind]}
+        return {"isotropic": turns[kind] is not None, "turn": turns[kind],
+                "path": paths[kind], "at": W}
 
     for j, rpm in enumerate(speeds):
         if not gyroscopic and raw and next(iter(raw.values())):
@@ -358,7 +363,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
                 Acl = standstill[kind].copy()
                 Acl[extra[kind]:, extra[kind]:] += W * AG
                 poles = spectrum(Acl, states, offset=extra[kind], **iso(kind, Acl,
-                                                                           extra[kind]))
+                                                                           extra[kind], W))
             else:
                 dt = spec.discrete.dt
                 if dt not in zoh:
@@ -369,7 +374,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
                 P = DiscreteStateSpace(zoh[dt].A, zoh[dt].B, M,
                                        np.zeros((M.shape[0], plant0.B.shape[1])), dt)
                 Acl = loop_matrix(P, delayed[kind], measurement_sign=1.0)
-                poles = spectrum(Acl, states, offset=0, dt=dt, **iso(kind, Acl, 0))
+                poles = spectrum(Acl, states, offset=0, dt=dt, **iso(kind, Acl, 0, W))
             raw[kind].append(_point(poles, states, float(rpm), reported[kind] + SPARE_MODES))
     return {spec.kind: _result(spec, speeds, raw[spec.kind], states, reported[spec.kind],
                                n + extra[spec.kind], gyroscopic) for spec in loops}

@@ -10,7 +10,9 @@ The pipeline, in order (each name is loaded on first use, so that ``import ambct
                                design/registry.py)
 - ``loop.close``               loop.py       Controller + plant -> ClosedLoop
 - ``loop_modes.spectrum``      loop_modes.py a closed loop's poles as rotor modes (whirl,
-                               station; a sampled pole on its own branch)
+                               station; a sampled pole on its own branch);
+                               eigen_path.py: one design's loop's eigen-decomposition
+                               followed along the speed
 - ``evaluate``, ``quadratic_cost``  cost.py  the eq.-(7) cost, exactly, with checks
 - ``simulate.simulate``        simulate.py   closed-loop response -> SimResult
 - ``run``                      pipeline.py   all of the above -> RunResult

@@ -181,3 +181,12 @@ def test_houlston_example2_sampled_speed_range_on_the_path_equals_eig(monkeypatc
     _assert_same(fast, ref, 1.0 / 8000)
     for path in made:                           # one per design, followed by Newton
         assert path.steps[0] == 0 and all(k > 0 for k in path.steps[1:])
+
+
+@pytest.mark.parametrize("name", ["ambctl.eigen_path.EigenPath",
+                                  "ambctl.eigen_path.EigenPath.eig"])
+def test_numpydoc_of_the_path(name):
+    from numpydoc.validate import validate
+
+    errors = [e for e in validate(name)["errors"] if e[0] in {"GL08", "PR01", "PR02", "SS01"}]
+    assert not errors, errors

@@ -36,6 +36,10 @@ the quarter turn about the shaft, checked at each speed to ``loop_modes.ISOTROPY
 is decomposed on its forward and backward halves, a complex problem of half the size
 (``loop_modes.QuarterTurn``; its ZOH exponentials likewise): the same poles to
 rounding, and a pole pair degenerate at standstill may be numbered in the other order.
+The half problem's eigen-decomposition of each design is followed along the speed
+(``eigen_path.EigenPath``: Newton's iteration for the whole decomposition from the last
+speeds' eigenvectors, ``numpy.linalg.eig`` at the first speed and wherever it does not
+converge): the same poles and vectors to rounding, in about a quarter of the time.
 """
 
 from __future__ import annotations

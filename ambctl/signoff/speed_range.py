@@ -36,6 +36,10 @@ the quarter turn about the shaft, checked at each speed to ``loop_modes.ISOTROPY
 is decomposed on its forward and backward halves, a complex problem of half the size
 (``loop_modes.QuarterTurn``; its ZOH exponentials likewise): the same poles to
 rounding, and a pole pair degenerate at standstill may be numbered in the other order.
+The half problem's eigen-decomposition of each design is followed along the speed
+(``eigen_path.EigenPath``: Newton's iteration for the whole decomposition from the last
+speeds' eigenvectors, ``numpy.linalg.eig`` at the first speed and wherever it does not
+converge): the same poles and vectors to rounding, in about a quarter of the time.
 """
 
 from __future__ import annotations
@@ -303,6 +307,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
 
     from ..discretise import loop_matrix, zoh_plant
     from ..discretise.realise import DiscreteStateSpace
+    from ..eigen_path import EigenPath
     from ..loop import close, measurement
     from ..loop_modes import quarter_turn, rotor_states, spectrum
     from ..model.rotor import RPM
@@ -337,12 +342,16 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
     # turn of each design found once (its controller's J_k is the same at every speed)
     # and checked on the loop at each
     turns: dict = {}
+    # and its half problem's eigen-decomposition followed along the speed from the
+    # earlier speeds' eigenvectors (``eigen_path``)
+    paths = {spec.kind: EigenPath() for spec in loops}
 
-    def iso(kind, Acl, offset) -> dict:
+    def iso(kind, Acl, offset, W) -> dict:
         if kind not in turns:
             turns[kind] = (quarter_turn(Acl, states.dofs, offset=offset)
                            if states is not None and not states.planar else None)
-        return {"isotropic": turns[kind] is not None, "turn": turns[kind]}
+        return {"isotropic": turns[kind] is not None, "turn": turns[kind],
+                "path": paths[kind], "at": W}
 
     for j, rpm in enumerate(speeds):
         if not gyroscopic and raw and next(iter(raw.values())):
@@ -358,7 +367,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
                 Acl = standstill[kind].copy()
                 Acl[extra[kind]:, extra[kind]:] += W * AG
                 poles = spectrum(Acl, states, offset=extra[kind], **iso(kind, Acl,
-                                                                           extra[kind]))
+                                                                           extra[kind], W))
             else:
                 dt = spec.discrete.dt
                 if dt not in zoh:
@@ -369,7 +378,7 @@ def speed_range(model, loops, *, speeds_rpm, n_modes: int = DEFAULT_MODES) -> di
                 P = DiscreteStateSpace(zoh[dt].A, zoh[dt].B, M,
                                        np.zeros((M.shape[0], plant0.B.shape[1])), dt)
                 Acl = loop_matrix(P, delayed[kind], measurement_sign=1.0)
-                poles = spectrum(Acl, states, offset=0, dt=dt, **iso(kind, Acl, 0))
+                poles = spectrum(Acl, states, offset=0, dt=dt, **iso(kind, Acl, 0, W))
             raw[kind].append(_point(poles, states, float(rpm), reported[kind] + SPARE_MODES))
     return {spec.kind: _result(spec, speeds, raw[spec.kind], states, reported[spec.kind],
                                n + extra[spec.kind], gyroscopic) for spec in loops}

@@ -182,7 +182,8 @@ def plot_data(records: typing.Sequence[dict], keys: typing.Sequence[str],
                 panels.append({"figure": c, "label": _label(c), "x": [p[0] for p in pts],
                                "y": ys, "log_y": _log(ys, 1e3)})
         if panels:
-            per_key.append({"key": key, "log_x": _log(xs, 100), "panels": panels})
+            # a weight swept over a decade or more is read on a log axis (logspace)
+            per_key.append({"key": key, "log_x": _log(xs, 10), "panels": panels})
     return {"pareto": par, "per_key": per_key, "notes": notes}
 
 

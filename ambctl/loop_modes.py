@@ -45,6 +45,10 @@ from .types import _freeze
 #: DOF names of a rotor's plant states
 _DOF = re.compile(r"^n\d+\.(x|y|tx|ty)$")
 
+#: a real root's text names its turning frequency only above |Im s| = this × |s|
+#: (``model.modes``' rule for a real root, on the pole's own modulus)
+REAL_ROOT_IMAG = 1e-9
+
 
 @dataclass(frozen=True)
 class RotorStates:
@@ -205,7 +209,10 @@ class LoopPole:
             out = f"the {self.frequency_hz:.5g} Hz{whirl} mode (ζ = {self.damping_ratio:.4g})"
         else:
             out = (f"a real root (Re s = {s.real:+.4g} 1/s"
-                   + (f", turning at {self.frequency_hz:.3g} Hz" if s.imag > 0 else "")
+                   # an overdamped pair turns; a real root's Im s at rounding does not
+                   # (the half-size complex problem of an isotropic loop leaves ~1e-13 |s|)
+                   + (f", turning at {self.frequency_hz:.3g} Hz"
+                      if s.imag > REAL_ROOT_IMAG * abs(s) else "")
                    + ")")
         if self.station_m is not None:
             out += f", largest at {self.station_m:.4g} m"

@@ -15,6 +15,7 @@ well conditioned after balancing: they agree to about 0.06 of that).
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -180,5 +181,14 @@ def test_destabilising_gain_fails_with_the_same_message(standstill, monkeypatch,
     _general(monkeypatch)
     general = full_model_check(K2, full, P, rotor=rotor)
     assert not split.passed and not general.passed
-    assert text in general.detail and "(and 1 more unstable mode)" in general.detail
-    assert split.detail == general.detail
+    assert text in general.detail
+    # the controller's two poles at +100 1/s (one per axis) are a repeated real root:
+    # rounding splits it into two real roots or a pair 100 ± iε (kept once) depending on
+    # the BLAS kernel (seen under OPENBLAS_CORETYPE=Haswell), so the count of further
+    # unstable modes is compared only where it is not such a pair
+    more = re.compile(r" \(and \d+ more unstable modes?\)")
+    if "real root" in text:
+        assert more.sub("", split.detail) == more.sub("", general.detail)
+    else:
+        assert "(and 1 more unstable mode)" in general.detail
+        assert split.detail == general.detail
